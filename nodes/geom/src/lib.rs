@@ -17,3 +17,10 @@ pub use mesh::{Faces, Mesh};
 pub use plane::Plane;
 pub use polyline::Polyline;
 pub use transform::RigidTransform;
+
+pub mod c2m;
+pub mod io;
+pub mod ops;
+pub mod rng;
+pub mod spatial;
+pub mod synthetic;

@@ -1,0 +1,1 @@
+//! Cloud-to-mesh (C2M) distances and their statistics.

@@ -1,0 +1,1 @@
+//! Survey file formats: readers and writers.

@@ -1,0 +1,1 @@
+//! Cloud and mesh operations: transform, merge, crop, downsample, outliers, normals, mesh stats.

@@ -1,0 +1,1 @@
+//! Spatial queries: k-d tree for points, BVH for triangles.

@@ -1,0 +1,1 @@
+//! Synthetic survey scenes with exact ground truth.
