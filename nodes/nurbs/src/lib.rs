@@ -1,0 +1,1 @@
+//! Rational B-spline (NURBS) curves and surfaces in f64.
