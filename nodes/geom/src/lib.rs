@@ -21,6 +21,7 @@ pub use transform::RigidTransform;
 pub mod c2m;
 pub mod io;
 pub mod ops;
+pub mod render;
 pub mod rng;
 pub mod spatial;
 pub mod synthetic;

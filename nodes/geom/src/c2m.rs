@@ -1,1 +1,0 @@
-//! Cloud-to-mesh (C2M) distances and their statistics.

@@ -1,0 +1,252 @@
+//! Cloud-to-mesh (C2M) distances and their statistics.
+//!
+//! For every point the exact closest point on the mesh (fan-triangulated faces) is found with a
+//! [`TriangleBvh`], in f64, after bringing the cloud into the mesh's frame
+//! (`p_mesh = p_cloud + (cloud.origin − mesh.origin)`).
+//!
+//! **Sign** ([`SignMode::ClosestTriangle`], the default) follows CloudCompare 2.11's C2M: the
+//! distance is negative when the point lies behind the plane of the closest triangle
+//! (`(p − v0)·((v1 − v0)×(v2 − v0)) < 0`), positive otherwise — also when the closest feature is an
+//! edge or a vertex of that triangle. Among triangles at exactly the same distance the one with the
+//! smallest fan-order index is taken (CloudCompare takes whichever its octree visits first, so the
+//! two can differ in sign on points equidistant from two triangles of a concave edge).
+//!
+//! Results are identical for any thread count: per-point work is independent and every sum is
+//! reduced in fixed-size chunks in a fixed order.
+
+mod stats;
+
+pub use stats::{C2mHistogram, C2mStats};
+
+use crate::cloud::CloudError;
+use crate::mesh::MeshError;
+use crate::render::ramp;
+use crate::spatial::TriangleBvh;
+use crate::{PointCloud, ScalarField};
+use rayon::prelude::*;
+
+/// How C2M distances are signed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SignMode {
+    /// Sign of the point's side of the closest triangle's plane (CloudCompare 2.11). Default.
+    #[default]
+    ClosestTriangle,
+    /// All distances positive.
+    Unsigned,
+}
+
+/// C2M options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct C2mOptions {
+    /// Thresholds (metres) for the `within` shares of |d|. Default `[0.001, 0.005, 0.01, 0.05]`;
+    /// every value must be finite and ≥ 0.
+    pub thresholds: Vec<f64>,
+    /// Search radius (metres). Points with no triangle within it get the distance
+    /// `+max_distance` (as CloudCompare's `-MAX_DIST` does). Default `None` (unbounded); must be > 0.
+    pub max_distance: Option<f64>,
+    /// Number of histogram bins. Default 64, range 1..=100 000.
+    pub histogram_bins: usize,
+    /// Sign mode. Default [`SignMode::ClosestTriangle`].
+    pub sign: SignMode,
+}
+
+impl Default for C2mOptions {
+    fn default() -> Self {
+        Self {
+            thresholds: vec![0.001, 0.005, 0.01, 0.05],
+            max_distance: None,
+            histogram_bins: 64,
+            sign: SignMode::ClosestTriangle,
+        }
+    }
+}
+
+/// Why C2M could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum C2mError {
+    /// The cloud breaks an invariant (attribute length, NaN coordinate).
+    #[error("invalid cloud: {0}")]
+    Cloud(#[from] CloudError),
+    /// The mesh breaks an invariant (index out of range, NaN coordinate).
+    #[error("invalid mesh: {0}")]
+    Mesh(#[from] MeshError),
+    /// The cloud has no points.
+    #[error("the cloud has no points")]
+    EmptyCloud,
+    /// The mesh has no faces.
+    #[error("the mesh has no faces")]
+    EmptyMesh,
+    /// An option is out of range.
+    #[error("option `{option}` is out of range: {value}")]
+    InvalidOption {
+        /// Option name.
+        option: &'static str,
+        /// Offending value.
+        value: f64,
+    },
+}
+
+/// Per-point C2M distances with their statistics and histogram.
+#[derive(Debug, Clone, PartialEq)]
+pub struct C2mResult {
+    /// Signed distance per point (equal to `unsigned` in [`SignMode::Unsigned`]).
+    pub signed: Vec<f64>,
+    /// Unsigned distance per point.
+    pub unsigned: Vec<f64>,
+    /// Fan-order index of the closest triangle per point (`u32::MAX` when beyond `max_distance`).
+    pub triangle: Vec<u32>,
+    /// Statistics on the signed distances (mean, std, min, max signed; rms, mean_abs, percentiles
+    /// and shares on |d|), comparable with CloudCompare's C2M statistics.
+    pub stats: C2mStats,
+    /// The same statistics computed on |d| (mean, std, min, max of the unsigned distance).
+    pub unsigned_stats: C2mStats,
+    /// Histogram of the signed distances (of |d| in unsigned mode).
+    pub histogram: C2mHistogram,
+}
+
+/// Computes C2M distances of `cloud` to `mesh`.
+pub fn cloud_to_mesh(
+    cloud: &PointCloud,
+    mesh: &Mesh,
+    opts: &C2mOptions,
+) -> Result<C2mResult, C2mError> {
+    let bvh = prepare(cloud, mesh, opts)?;
+    cloud_to_bvh(cloud, mesh.origin, &bvh, opts)
+}
+
+use crate::Mesh;
+
+/// Validates inputs and options and builds the mesh BVH.
+fn prepare(cloud: &PointCloud, mesh: &Mesh, opts: &C2mOptions) -> Result<TriangleBvh, C2mError> {
+    cloud.validate()?;
+    mesh.validate()?;
+    check_options(opts)?;
+    if cloud.is_empty() {
+        return Err(C2mError::EmptyCloud);
+    }
+    let bvh = TriangleBvh::new(mesh);
+    if bvh.is_empty() {
+        return Err(C2mError::EmptyMesh);
+    }
+    Ok(bvh)
+}
+
+fn check_options(opts: &C2mOptions) -> Result<(), C2mError> {
+    if let Some(&t) = opts.thresholds.iter().find(|t| !t.is_finite() || **t < 0.0) {
+        return Err(C2mError::InvalidOption {
+            option: "thresholds",
+            value: t,
+        });
+    }
+    if let Some(m) = opts.max_distance
+        && (m.is_nan() || m <= 0.0)
+    {
+        return Err(C2mError::InvalidOption {
+            option: "max_distance",
+            value: m,
+        });
+    }
+    if opts.histogram_bins == 0 || opts.histogram_bins > 100_000 {
+        return Err(C2mError::InvalidOption {
+            option: "histogram_bins",
+            value: opts.histogram_bins as f64,
+        });
+    }
+    Ok(())
+}
+
+/// C2M against a prebuilt BVH of a mesh whose origin is `mesh_origin` (reuse the BVH for several
+/// clouds against one mesh).
+pub fn cloud_to_bvh(
+    cloud: &PointCloud,
+    mesh_origin: glam::DVec3,
+    bvh: &TriangleBvh,
+    opts: &C2mOptions,
+) -> Result<C2mResult, C2mError> {
+    cloud.validate()?;
+    check_options(opts)?;
+    if cloud.is_empty() {
+        return Err(C2mError::EmptyCloud);
+    }
+    if bvh.is_empty() {
+        return Err(C2mError::EmptyMesh);
+    }
+    let shift = cloud.origin - mesh_origin;
+    let max = opts.max_distance.unwrap_or(f64::INFINITY);
+    let per_point: Vec<(f64, f64, u32)> = cloud
+        .positions
+        .par_iter()
+        .with_min_len(256)
+        .map(|&p| {
+            let q = p + shift;
+            match bvh.closest_within(q, max) {
+                Some(cp) => {
+                    let d = cp.distance_squared.sqrt();
+                    let s = match (opts.sign, bvh.triangle(cp.triangle)) {
+                        (SignMode::ClosestTriangle, Some([a, b, c])) => {
+                            if (q - a).dot((b - a).cross(c - a)) < 0.0 {
+                                -d
+                            } else {
+                                d
+                            }
+                        }
+                        _ => d,
+                    };
+                    (s, d, cp.triangle as u32)
+                }
+                None => (max, max, u32::MAX),
+            }
+        })
+        .collect();
+    let signed: Vec<f64> = per_point.iter().map(|x| x.0).collect();
+    let unsigned: Vec<f64> = per_point.iter().map(|x| x.1).collect();
+    let triangle: Vec<u32> = per_point.iter().map(|x| x.2).collect();
+    let stats = C2mStats::compute(&signed, &opts.thresholds);
+    let unsigned_stats = C2mStats::compute(&unsigned, &opts.thresholds);
+    let histogram = C2mHistogram::compute(&signed, opts.histogram_bins);
+    Ok(C2mResult {
+        signed,
+        unsigned,
+        triangle,
+        stats,
+        unsigned_stats,
+        histogram,
+    })
+}
+
+impl C2mResult {
+    /// `cloud` with scalar fields `c2m_signed` and `c2m_abs` (replacing any of those names) and
+    /// colours from the blue→green→yellow→red ramp over the histogram's range. `cloud` must be the
+    /// cloud the result was computed for; extra points get no distance (NaN) and grey.
+    pub fn colored_cloud(&self, cloud: &PointCloud) -> PointCloud {
+        let mut out = cloud.clone();
+        out.scalars
+            .retain(|s| s.name != "c2m_signed" && s.name != "c2m_abs");
+        let n = cloud.len();
+        let get = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+        out.scalars.push(ScalarField {
+            name: "c2m_signed".into(),
+            values: (0..n).map(|i| get(&self.signed, i)).collect(),
+        });
+        out.scalars.push(ScalarField {
+            name: "c2m_abs".into(),
+            values: (0..n).map(|i| get(&self.unsigned, i)).collect(),
+        });
+        let (lo, hi) = (self.histogram.lo, self.histogram.hi);
+        out.colors = Some(
+            (0..n)
+                .map(|i| {
+                    let d = get(&self.signed, i);
+                    if d.is_nan() {
+                        [128, 128, 128]
+                    } else if hi > lo {
+                        ramp((d - lo) / (hi - lo))
+                    } else {
+                        ramp(0.5)
+                    }
+                })
+                .collect(),
+        );
+        out
+    }
+}
