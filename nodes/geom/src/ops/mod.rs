@@ -1,1 +1,3 @@
 //! Cloud and mesh operations: transform, merge, crop, downsample, outliers, normals, mesh stats.
+pub mod normals;
+pub mod outliers;
