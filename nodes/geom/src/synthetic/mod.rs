@@ -1,1 +1,5 @@
-//! Synthetic survey scenes with exact ground truth.
+//! Synthetic survey scenes with exact ground truth: simple closed shapes, a small single-hall
+//! church with a simulated terrestrial laser scan, and a statue-like watertight TIN.
+//! Everything is deterministic from its parameters (seeded with [`crate::rng::Rng`]).
+
+pub mod shapes;
