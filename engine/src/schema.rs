@@ -91,9 +91,19 @@ pub fn parse_graph(src: &str) -> (GraphFile, Vec<Diagnostic>) {
     let root = match syntax::parse(src) {
         Ok(r) => r,
         Err(e) => {
+            let help = if e.expected.starts_with("`,` or") {
+                "is a `,` missing at the end of the previous value?".to_string()
+            } else {
+                "a graph file is `(format: 1, nodes: { \"id\": (type: \"…\", params: {…}, inputs: {…}), … })`".to_string()
+            };
             diags.push(
-                Diagnostic::error("syntax", format!("RON syntax error: found {}", e.found), e.span, format!("expected {}", e.expected))
-                    .with_help("a graph file is `(format: 1, nodes: { \"id\": (type: \"…\", params: {…}, inputs: {…}), … })`"),
+                Diagnostic::error(
+                    "syntax",
+                    format!("RON syntax error: found {}", e.found),
+                    e.span,
+                    format!("expected {}", e.expected),
+                )
+                .with_help(help),
             );
             return (GraphFile::default(), diags);
         }

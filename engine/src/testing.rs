@@ -86,7 +86,11 @@ fn toy(
         ))
         .output("out", DataType::NUMBER, "The result.");
     spec = if multi {
-        spec.multi_input("in", DataType::NUMBER, "Numbers to add.")
+        let mut s = spec.multi_input("in", DataType::NUMBER, "Numbers to add (may be empty).");
+        if let Some(i) = s.inputs.last_mut() {
+            i.optional = true;
+        }
+        s
     } else {
         spec.optional_input("in", DataType::NUMBER, "A number to add.")
             .optional_input("in2", DataType::NUMBER, "Another number to add.")

@@ -1,0 +1,220 @@
+"""C2M distances checked against CloudCompare 2.11 (signed, -C2M_DIST) and open3d's
+RaycastingScene.compute_distance (unsigned) on real scan/mesh pairs: the ten aligned Stanford
+bunny range scans against bun_zipper.ply, and the Sceaux castle SfM cloud against its mesh.
+
+Our numbers come from the example binary nodes/geom/examples/c2m_cli.rs. CloudCompare stores
+coordinates as 32-bit floats, so agreement is asserted relative to the mesh bounding-box diagonal.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = (ROOT / ".." / "shared" / "data").resolve()
+BUNNY = DATA / "stanford_bunny"
+SCANS = ["bun000", "bun045", "bun090", "bun180", "bun270", "bun315", "chin", "ear_back", "top2", "top3"]
+TOL = 1e-5  # of the mesh bbox diagonal
+
+
+def _require_data():
+    if not DATA.is_dir():
+        print("skipped: ../shared/data not present")
+        pytest.skip("../shared/data not present")
+
+
+@pytest.fixture(scope="module")
+def cli():
+    """Builds the example once and returns its path."""
+    target = os.environ.get("CARGO_TARGET_DIR", str(ROOT / "target"))
+    subprocess.run(
+        ["cargo", "build", "--release", "-q", "-p", "montedoro-geom", "--example", "c2m_cli"],
+        cwd=ROOT, check=True,
+    )
+    exe = Path(target) / "release" / "examples" / "c2m_cli"
+    assert exe.is_file(), exe
+    return exe
+
+
+@pytest.fixture(scope="module")
+def cloudcompare():
+    exe = shutil.which("CloudCompare") or shutil.which("cloudcompare")
+    assert exe, "CloudCompare is not installed (apt install cloudcompare)"
+    return exe
+
+
+def read_ply_vertices(path):
+    """x, y, z of the vertex element of an ASCII or binary little-endian PLY, as float64."""
+    with open(path, "rb") as f:
+        header = []
+        while True:
+            line = f.readline()
+            if not line:
+                raise ValueError(f"{path}: no end_header")
+            line = line.decode("ascii", "replace").strip()
+            header.append(line)
+            if line == "end_header":
+                break
+        body = f.read()
+    fmt = next(l.split()[1] for l in header if l.startswith("format"))
+    elements, cur = [], None
+    for l in header:
+        w = l.split()
+        if w[0] == "element":
+            cur = [w[1], int(w[2]), []]
+            elements.append(cur)
+        elif w[0] == "property" and cur is not None:
+            cur[2].append(w[1:])
+    name, count, props = elements[0]
+    assert name == "vertex", path
+    names = [p[-1] for p in props]
+    if fmt == "ascii":
+        rows = body.decode("ascii").split("\n")
+        vals = np.array([r.split()[: len(names)] for r in rows[:count]], dtype=np.float64)
+    else:
+        types = {"float": "<f4", "float32": "<f4", "double": "<f8", "uchar": "u1", "uint8": "u1",
+                 "int": "<i4", "int32": "<i4", "uint": "<u4", "uint32": "<u4", "short": "<i2", "ushort": "<u2"}
+        assert all(p[0] != "list" for p in props)
+        dt = np.dtype([(p[-1], types[p[0]]) for p in props])
+        arr = np.frombuffer(body, dtype=dt, count=count)
+        vals = np.stack([arr[n].astype(np.float64) for n in names], axis=1)
+    xyz = [names.index(c) for c in "xyz"]
+    return vals[:, xyz]
+
+
+def write_ply_points(path, pts):
+    pts = np.ascontiguousarray(pts, dtype="<f4")
+    with open(path, "wb") as f:
+        f.write(b"ply\nformat binary_little_endian 1.0\n")
+        f.write(f"element vertex {len(pts)}\n".encode())
+        f.write(b"property float x\nproperty float y\nproperty float z\nend_header\n")
+        f.write(pts.tobytes())
+
+
+def quat_matrix(x, y, z, w):
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def aligned_scan(name):
+    conf = (BUNNY / "data" / "bun.conf").read_text().splitlines()
+    line = next(l.split() for l in conf if l.startswith("bmesh") and l.split()[1] == name + ".ply")
+    t = np.array([float(v) for v in line[2:5]])
+    r = quat_matrix(*[float(v) for v in line[5:9]])
+    p = read_ply_vertices(BUNNY / "data" / (name + ".ply"))
+    return p @ r + t  # R⁻¹·p = Rᵀ·p, row-vector form p·R
+
+
+def run_cc(cc, cloud_ply, mesh_ply, work):
+    out = work / "c2m.asc"
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    cmd = [cc, "-SILENT", "-AUTO_SAVE", "OFF", "-NO_TIMESTAMP", "-C_EXPORT_FMT", "ASC", "-PREC", "12",
+           "-SEP", "SPACE", "-ADD_HEADER", "-O", str(cloud_ply), "-O", str(mesh_ply), "-C2M_DIST",
+           "-SAVE_CLOUDS", "FILE", str(out)]
+    subprocess.run(cmd, env=env, cwd=work, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=300)
+    rows = [l for l in out.read_text().splitlines() if l and not l.startswith("//")]
+    return np.array([[float(v) for v in r.split()] for r in rows])[:, 3]
+
+
+def run_ours(cli, cloud, mesh, work, conf=None):
+    js, dist = work / "ours.json", work / "ours.f64"
+    cmd = [str(cli), str(cloud), str(mesh), "--json", str(js), "--distances", str(dist)]
+    if conf:
+        cmd += ["--conf", str(conf)]
+    subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
+    return json.loads(js.read_text()), np.fromfile(dist, dtype="<f8")
+
+
+def open3d_unsigned(mesh_path, pts):
+    import open3d as o3d
+
+    verts = read_ply_vertices(mesh_path)
+    faces = read_ply_faces(mesh_path)
+    scene = o3d.t.geometry.RaycastingScene()
+    m = o3d.t.geometry.TriangleMesh()
+    m.vertex.positions = o3d.core.Tensor(verts.astype(np.float32))
+    m.triangle.indices = o3d.core.Tensor(faces.astype(np.int32))
+    scene.add_triangles(m)
+    return scene.compute_distance(o3d.core.Tensor(pts.astype(np.float32))).numpy().astype(np.float64)
+
+
+def read_ply_faces(path):
+    import trimesh
+
+    return np.asarray(trimesh.load(path, process=False, force="mesh").faces)
+
+
+def compare(label, ours_json, ours_d, cc_d, o3d_d, diag):
+    n = len(cc_d)
+    assert len(ours_d) == n, f"{label}: {len(ours_d)} vs {n} points"
+    s = ours_json["stats"]
+    cc = dict(mean=cc_d.mean(), std=cc_d.std(), max=cc_d.max(), min=cc_d.min())
+    per_point = np.abs(np.abs(ours_d) - np.abs(cc_d))
+    sign_diff = int(np.sum((np.sign(ours_d) != np.sign(cc_d)) & (np.abs(cc_d) > 1e-6 * diag)))
+    o3d_diff = np.abs(np.abs(ours_d) - o3d_d)
+    print(f"{label}: n={n} diag={diag:.6f} | ours mean={s['mean']:.9f} std={s['std']:.9f} max={s['max']:.9f} "
+          f"| CC mean={cc['mean']:.9f} std={cc['std']:.9f} max={cc['max']:.9f} | max|Δ| vs CC={per_point.max():.3e} "
+          f"sign flips={sign_diff} | vs open3d max|Δ|={o3d_diff.max():.3e} mean_abs ours={s['mean_abs']:.9f} "
+          f"o3d={o3d_d.mean():.9f}")
+    for k in ("mean", "std", "max"):
+        assert abs(s[k] - cc[k]) <= TOL * diag, f"{label}: {k} ours {s[k]} CC {cc[k]}"
+    assert abs(s["min"] - cc["min"]) <= 1e-4 * diag
+    assert abs(ours_json["unsigned_stats"]["mean"] - o3d_d.mean()) <= TOL * diag
+    assert abs(ours_json["unsigned_stats"]["max"] - o3d_d.max()) <= TOL * diag
+    assert np.percentile(per_point, 99.9) <= TOL * diag
+
+
+@pytest.mark.parametrize("scan", SCANS)
+def test_bunny_scan_against_cloudcompare_and_open3d(scan, cli, cloudcompare, tmp_path):
+    _require_data()
+    mesh = BUNNY / "reconstruction" / "bun_zipper.ply"
+    pts = aligned_scan(scan)
+    cloud_ply = tmp_path / f"{scan}_aligned.ply"
+    write_ply_points(cloud_ply, pts)
+    cc_d = run_cc(cloudcompare, cloud_ply, mesh, tmp_path)
+    ours_json, ours_d = run_ours(cli, BUNNY / "data" / f"{scan}.ply", mesh, tmp_path, conf=BUNNY / "data" / "bun.conf")
+    diag = ours_json["mesh_bbox_diagonal"]
+    compare(scan, ours_json, ours_d, cc_d, open3d_unsigned(mesh, pts), diag)
+    # The aligned scans sit on the reconstruction: mean |d| well under a millimetre.
+    assert ours_json["stats"]["mean_abs"] < 1e-3
+
+
+def test_sceaux_castle_against_cloudcompare_and_open3d(cli, cloudcompare, tmp_path):
+    _require_data()
+    cloud = DATA / "buildings" / "sceaux_castle_sparse_sfm.ply"
+    mesh = DATA / "buildings" / "sceaux_castle_mesh.ply"
+    pts = read_ply_vertices(cloud)
+    # CloudCompare works in 32-bit floats: shift both near the origin first (exactly, in f64).
+    shift = np.round(read_ply_vertices(mesh).mean(axis=0), 3)
+    cloud_ply = tmp_path / "cloud.ply"
+    write_ply_points(cloud_ply, pts - shift)
+    mesh_ply = tmp_path / "mesh.ply"
+    write_ply_mesh(mesh_ply, read_ply_vertices(mesh) - shift, read_ply_faces(mesh))
+    cc_d = run_cc(cloudcompare, cloud_ply, mesh_ply, tmp_path)
+    ours_json, ours_d = run_ours(cli, cloud, mesh, tmp_path)
+    compare("sceaux", ours_json, ours_d, cc_d, open3d_unsigned(mesh, pts), ours_json["mesh_bbox_diagonal"])
+
+
+def write_ply_mesh(path, verts, faces):
+    v = np.ascontiguousarray(verts, dtype="<f4")
+    f = np.empty(len(faces), dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    f["n"] = 3
+    f["i"] = faces
+    with open(path, "wb") as out:
+        out.write(b"ply\nformat binary_little_endian 1.0\n")
+        out.write(f"element vertex {len(v)}\n".encode())
+        out.write(b"property float x\nproperty float y\nproperty float z\n")
+        out.write(f"element face {len(f)}\n".encode())
+        out.write(b"property list uchar int vertex_indices\nend_header\n")
+        out.write(v.tobytes())
+        out.write(f.tobytes())
