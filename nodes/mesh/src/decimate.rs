@@ -1,0 +1,1 @@
+//! Decimation: quadric error metric edge collapse for triangles, quad-preserving decimation for quads.

@@ -1,0 +1,5 @@
+//! Mesh processing for the statue workflow: decimation, quad remeshing and repair.
+
+pub mod decimate;
+pub mod quadremesh;
+pub mod repair;
