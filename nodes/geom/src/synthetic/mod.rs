@@ -2,4 +2,6 @@
 //! church with a simulated terrestrial laser scan, and a statue-like watertight TIN.
 //! Everything is deterministic from its parameters (seeded with [`crate::rng::Rng`]).
 
+pub mod mt;
 pub mod shapes;
+pub mod statue;
