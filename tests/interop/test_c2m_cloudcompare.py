@@ -132,7 +132,8 @@ def run_ours(cli, cloud, mesh, work, conf=None):
     if conf:
         cmd += ["--conf", str(conf)]
     subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
-    return json.loads(js.read_text()), np.fromfile(dist, dtype="<f8")
+    feature = np.fromfile(dist.with_suffix(".feature"), dtype="u1")
+    return json.loads(js.read_text()), np.fromfile(dist, dtype="<f8"), feature
 
 
 def open3d_unsigned(mesh_path, pts):
@@ -154,24 +155,46 @@ def read_ply_faces(path):
     return np.asarray(trimesh.load(path, process=False, force="mesh").faces)
 
 
-def compare(label, ours_json, ours_d, cc_d, o3d_d, diag):
+def compare(label, ours_json, ours_d, feature, cc_d, o3d_d, diag):
+    """Asserts agreement with CloudCompare (signed) and open3d (unsigned).
+
+    Signed statistics must agree on the whole cloud when the sign is unambiguous. Where the
+    closest feature is an edge or vertex (feature != 0), the two tools may sign by different
+    incident triangles (CloudCompare takes the first its octree visits); those points must agree
+    in |d|, and the whole-cloud statistics must agree once their signs are taken from CC.
+    """
     n = len(cc_d)
     assert len(ours_d) == n, f"{label}: {len(ours_d)} vs {n} points"
     s = ours_json["stats"]
     cc = dict(mean=cc_d.mean(), std=cc_d.std(), max=cc_d.max(), min=cc_d.min())
     per_point = np.abs(np.abs(ours_d) - np.abs(cc_d))
-    sign_diff = int(np.sum((np.sign(ours_d) != np.sign(cc_d)) & (np.abs(cc_d) > 1e-6 * diag)))
+    significant = np.abs(cc_d) > 1e-6 * diag
+    flips = (np.sign(ours_d) != np.sign(cc_d)) & significant
+    face = feature == 0
     o3d_diff = np.abs(np.abs(ours_d) - o3d_d)
     print(f"{label}: n={n} diag={diag:.6f} | ours mean={s['mean']:.9f} std={s['std']:.9f} max={s['max']:.9f} "
-          f"| CC mean={cc['mean']:.9f} std={cc['std']:.9f} max={cc['max']:.9f} | max|Δ| vs CC={per_point.max():.3e} "
-          f"sign flips={sign_diff} | vs open3d max|Δ|={o3d_diff.max():.3e} mean_abs ours={s['mean_abs']:.9f} "
-          f"o3d={o3d_d.mean():.9f}")
-    for k in ("mean", "std", "max"):
-        assert abs(s[k] - cc[k]) <= TOL * diag, f"{label}: {k} ours {s[k]} CC {cc[k]}"
-    assert abs(s["min"] - cc["min"]) <= 1e-4 * diag
-    assert abs(ours_json["unsigned_stats"]["mean"] - o3d_d.mean()) <= TOL * diag
-    assert abs(ours_json["unsigned_stats"]["max"] - o3d_d.max()) <= TOL * diag
+          f"| CC mean={cc['mean']:.9f} std={cc['std']:.9f} max={cc['max']:.9f} | max|Δ|d|| vs CC={per_point.max():.3e} "
+          f"sign flips={int(flips.sum())} (on face interiors {int((flips & face).sum())}, edge/vertex points "
+          f"{int((~face).sum())}) | vs open3d max|Δ|={o3d_diff.max():.3e}")
+    # Unsigned distances: CloudCompare (float32) and open3d.
+    for k, f in (("mean", np.mean), ("std", np.std), ("max", np.max)):
+        assert abs(ours_json["unsigned_stats"][k] - f(np.abs(cc_d))) <= TOL * diag, f"{label}: |d| {k}"
+        assert abs(ours_json["unsigned_stats"][k] - f(o3d_d)) <= TOL * diag, f"{label}: open3d {k}"
     assert np.percentile(per_point, 99.9) <= TOL * diag
+    assert o3d_diff.max() <= TOL * diag
+    # Signs: identical wherever the closest point is inside a triangle.
+    assert int((flips & face).sum()) == 0, f"{label}: sign differs on face-interior points"
+    # Whole-cloud signed statistics, with CC's sign on the ambiguous points.
+    fixed = np.where(face, ours_d, np.sign(cc_d) * np.abs(ours_d))
+    for k, f in (("mean", np.mean), ("std", np.std), ("max", np.max), ("min", np.min)):
+        assert abs(f(fixed) - cc[k]) <= TOL * diag, f"{label}: {k} {f(fixed)} vs CC {cc[k]}"
+    # Our own reported statistics are those of our per-point distances.
+    assert abs(s["mean"] - ours_d.mean()) <= 1e-12 * diag and abs(s["max"] - ours_d.max()) <= 1e-12 * diag
+    # Where no sign is ambiguous the reported statistics themselves match CC.
+    if int(flips.sum()) == 0:
+        for k in ("mean", "std", "max"):
+            assert abs(s[k] - cc[k]) <= TOL * diag, f"{label}: {k} ours {s[k]} CC {cc[k]}"
+    return int(flips.sum())
 
 
 @pytest.mark.parametrize("scan", SCANS)
@@ -182,9 +205,10 @@ def test_bunny_scan_against_cloudcompare_and_open3d(scan, cli, cloudcompare, tmp
     cloud_ply = tmp_path / f"{scan}_aligned.ply"
     write_ply_points(cloud_ply, pts)
     cc_d = run_cc(cloudcompare, cloud_ply, mesh, tmp_path)
-    ours_json, ours_d = run_ours(cli, BUNNY / "data" / f"{scan}.ply", mesh, tmp_path, conf=BUNNY / "data" / "bun.conf")
+    ours_json, ours_d, feature = run_ours(cli, BUNNY / "data" / f"{scan}.ply", mesh, tmp_path,
+                                          conf=BUNNY / "data" / "bun.conf")
     diag = ours_json["mesh_bbox_diagonal"]
-    compare(scan, ours_json, ours_d, cc_d, open3d_unsigned(mesh, pts), diag)
+    compare(scan, ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts), diag)
     # The aligned scans sit on the reconstruction: mean |d| well under a millimetre.
     assert ours_json["stats"]["mean_abs"] < 1e-3
 
@@ -201,8 +225,11 @@ def test_sceaux_castle_against_cloudcompare_and_open3d(cli, cloudcompare, tmp_pa
     mesh_ply = tmp_path / "mesh.ply"
     write_ply_mesh(mesh_ply, read_ply_vertices(mesh) - shift, read_ply_faces(mesh))
     cc_d = run_cc(cloudcompare, cloud_ply, mesh_ply, tmp_path)
-    ours_json, ours_d = run_ours(cli, cloud, mesh, tmp_path)
-    compare("sceaux", ours_json, ours_d, cc_d, open3d_unsigned(mesh, pts), ours_json["mesh_bbox_diagonal"])
+    ours_json, ours_d, feature = run_ours(cli, cloud, mesh, tmp_path)
+    flips = compare("sceaux", ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts),
+                    ours_json["mesh_bbox_diagonal"])
+    # A sparse SfM cloud has far-off points closest to mesh vertices; only a few may differ.
+    assert flips <= len(ours_d) // 100
 
 
 def write_ply_mesh(path, verts, faces):

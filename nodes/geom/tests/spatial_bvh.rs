@@ -203,6 +203,15 @@ fn quads_report_faces_and_rays_hit_nearest() {
             .is_none()
     );
     assert_eq!(bvh.triangle_normal(0), DVec3::Z);
+    // Both triangles of the lower quad touch its corner; only the upper quad is 1 away.
+    assert_eq!(
+        bvh.triangles_within(DVec3::new(0.0, 0.0, -0.5), 0.5),
+        vec![0, 1]
+    );
+    assert_eq!(
+        bvh.triangles_within(DVec3::new(1.0, 1.0, 0.5), 0.5).len(),
+        4
+    );
 }
 
 #[test]

@@ -21,7 +21,7 @@ pub use stats::{C2mHistogram, C2mStats};
 use crate::cloud::CloudError;
 use crate::mesh::MeshError;
 use crate::render::ramp;
-use crate::spatial::TriangleBvh;
+use crate::spatial::{Feature, TriangleBvh};
 use crate::{PointCloud, ScalarField};
 use rayon::prelude::*;
 
@@ -95,6 +95,10 @@ pub struct C2mResult {
     pub unsigned: Vec<f64>,
     /// Fan-order index of the closest triangle per point (`u32::MAX` when beyond `max_distance`).
     pub triangle: Vec<u32>,
+    /// Feature of the closest triangle holding the closest point. Where it is an edge or a
+    /// vertex shared by triangles whose planes disagree, the sign is ambiguous (see the module
+    /// documentation).
+    pub feature: Vec<Feature>,
     /// Statistics on the signed distances (mean, std, min, max signed; rms, mean_abs, percentiles
     /// and shares on |d|), comparable with CloudCompare's C2M statistics.
     pub stats: C2mStats,
@@ -173,7 +177,7 @@ pub fn cloud_to_bvh(
     }
     let shift = cloud.origin - mesh_origin;
     let max = opts.max_distance.unwrap_or(f64::INFINITY);
-    let per_point: Vec<(f64, f64, u32)> = cloud
+    let per_point: Vec<(f64, f64, u32, Feature)> = cloud
         .positions
         .par_iter()
         .with_min_len(256)
@@ -182,25 +186,23 @@ pub fn cloud_to_bvh(
             match bvh.closest_within(q, max) {
                 Some(cp) => {
                     let d = cp.distance_squared.sqrt();
-                    let s = match (opts.sign, bvh.triangle(cp.triangle)) {
-                        (SignMode::ClosestTriangle, Some([a, b, c])) => {
-                            if (q - a).dot((b - a).cross(c - a)) < 0.0 {
-                                -d
-                            } else {
-                                d
-                            }
-                        }
-                        _ => d,
+                    let s = match opts.sign {
+                        SignMode::ClosestTriangle => match bvh.triangle(cp.triangle) {
+                            Some([a, b, c]) if (q - a).dot((b - a).cross(c - a)) < 0.0 => -d,
+                            _ => d,
+                        },
+                        SignMode::Unsigned => d,
                     };
-                    (s, d, cp.triangle as u32)
+                    (s, d, cp.triangle as u32, cp.feature)
                 }
-                None => (max, max, u32::MAX),
+                None => (max, max, u32::MAX, Feature::Face),
             }
         })
         .collect();
     let signed: Vec<f64> = per_point.iter().map(|x| x.0).collect();
     let unsigned: Vec<f64> = per_point.iter().map(|x| x.1).collect();
     let triangle: Vec<u32> = per_point.iter().map(|x| x.2).collect();
+    let feature: Vec<Feature> = per_point.iter().map(|x| x.3).collect();
     let stats = C2mStats::compute(&signed, &opts.thresholds);
     let unsigned_stats = C2mStats::compute(&unsigned, &opts.thresholds);
     let histogram = C2mHistogram::compute(&signed, opts.histogram_bins);
@@ -208,6 +210,7 @@ pub fn cloud_to_bvh(
         signed,
         unsigned,
         triangle,
+        feature,
         stats,
         unsigned_stats,
         histogram,

@@ -295,6 +295,36 @@ impl TriangleBvh {
         })
     }
 
+    /// Fan-order indices of all triangles whose distance to `p` is at most `r`, ascending.
+    pub fn triangles_within(&self, p: DVec3, r: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        if self.tris.is_empty() || !p.is_finite() || r.is_nan() || r < 0.0 {
+            return out;
+        }
+        let r2 = r * r;
+        let mut stack = vec![0usize];
+        while let Some(node) = stack.pop() {
+            if self.boxes[node].distance_squared(p) > r2 {
+                continue;
+            }
+            if self.layout.is_leaf(node) {
+                let (lo, hi) = self.layout.range(node);
+                for s in lo..hi {
+                    let [a, b, c] = self.tris[s];
+                    let (q, _) = closest_point_on_triangle(p, a, b, c);
+                    if q.distance_squared(p) <= r2 {
+                        out.push(self.tri_id[s] as usize);
+                    }
+                }
+            } else {
+                stack.push(2 * node + 2);
+                stack.push(2 * node + 1);
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
     /// Nearest hit of the ray `origin + t·dir`, `0 ≤ t ≤ t_max` (Möller–Trumbore, both sides).
     pub fn ray_cast(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<RayHit> {
         if self.tris.is_empty() || !origin.is_finite() || !dir.is_finite() || dir == DVec3::ZERO {
