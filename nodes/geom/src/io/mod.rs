@@ -402,3 +402,13 @@ pub fn write_mesh(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
     };
     res.map_err(|e| IoError::io(path, e))
 }
+
+/// Absolute coordinate of a local position; with a zero origin the local value is written as
+/// it is (so `-0.0` keeps its sign through a round trip).
+pub(crate) fn absolute(origin: glam::DVec3, p: glam::DVec3) -> glam::DVec3 {
+    if origin == glam::DVec3::ZERO {
+        p
+    } else {
+        origin + p
+    }
+}

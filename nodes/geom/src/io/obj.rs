@@ -221,9 +221,13 @@ pub(crate) fn read(bytes: &[u8], path: &Path) -> Result<Mesh, IoError> {
         Some(
             vertex_normal
                 .iter()
-                .map(|&k| {
+                .enumerate()
+                .map(|(i, &k)| {
+                    // Unreferenced vertices take the `vn` of the same index when counts match.
+                    let same = (vn.len() == n).then(|| vn.get(i).copied()).flatten();
                     k.checked_sub(1)
                         .and_then(|k| vn.get(k as usize).copied())
+                        .or(same)
                         .unwrap_or(DVec3::ZERO)
                 })
                 .collect(),
@@ -276,7 +280,7 @@ pub(crate) fn write(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> {
     write_vec(w, b"# origin", m.origin)?;
     w.write_all(b"\n")?;
     for (i, p) in m.positions.iter().enumerate() {
-        write_vec(w, b"v", m.origin + *p)?;
+        write_vec(w, b"v", super::absolute(m.origin, *p))?;
         if let Some(c) = &m.colors {
             for x in c[i] {
                 w.write_all(b" ")?;

@@ -235,7 +235,7 @@ pub(crate) fn write(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> {
     writeln!(w)?;
     writeln!(w, "{} {} 0", m.vertex_count(), m.face_count())?;
     for (i, p) in m.positions.iter().enumerate() {
-        let a = m.origin + *p;
+        let a = super::absolute(m.origin, *p);
         write_f64(w, a.x)?;
         for x in [a.y, a.z] {
             w.write_all(b" ")?;

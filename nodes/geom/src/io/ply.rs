@@ -301,7 +301,7 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, IoError> {
 /// Why a value could not be read.
 enum Miss {
     End,
-    Bad(String),
+    Bad(String, Position),
 }
 
 /// A record source: ascii tokens or a binary cursor.
@@ -328,12 +328,22 @@ impl Src for Ascii<'_> {
         Position::Line(self.t.line())
     }
     fn scalar(&mut self, _ty: Ty) -> Result<f64, Miss> {
-        let (tok, _) = self.t.next_token().ok_or(Miss::End)?;
-        parse_f64(tok).ok_or_else(|| Miss::Bad(String::from_utf8_lossy(tok).into_owned()))
+        let (tok, line) = self.t.next_token().ok_or(Miss::End)?;
+        parse_f64(tok).ok_or_else(|| {
+            Miss::Bad(
+                String::from_utf8_lossy(tok).into_owned(),
+                Position::Line(line),
+            )
+        })
     }
     fn int(&mut self, _ty: Ty) -> Result<i64, Miss> {
-        let (tok, _) = self.t.next_token().ok_or(Miss::End)?;
-        parse_i64(tok).ok_or_else(|| Miss::Bad(String::from_utf8_lossy(tok).into_owned()))
+        let (tok, line) = self.t.next_token().ok_or(Miss::End)?;
+        parse_i64(tok).ok_or_else(|| {
+            Miss::Bad(
+                String::from_utf8_lossy(tok).into_owned(),
+                Position::Line(line),
+            )
+        })
     }
     fn skip_scalar(&mut self, _ty: Ty) -> Result<(), Miss> {
         self.t.next_token().map(|_| ()).ok_or(Miss::End)
@@ -401,7 +411,8 @@ impl Src for Bin<'_> {
     fn int(&mut self, ty: Ty) -> Result<i64, Miss> {
         let v = self.scalar(ty)?;
         if ty.is_float() && (v.fract() != 0.0 || !v.is_finite()) {
-            return Err(Miss::Bad(format!("{v}")));
+            let at = Position::Byte((self.base + self.pos - ty.size()) as u64);
+            return Err(Miss::Bad(format!("{v}"), at));
         }
         Ok(v as i64)
     }
@@ -423,7 +434,7 @@ impl Src for Bin<'_> {
 fn miss_err(path: &Path, at: Position, what: &str, m: Miss) -> IoError {
     match m {
         Miss::End => perr(path, at, format!("{what}: file ends")),
-        Miss::Bad(tok) => perr(
+        Miss::Bad(tok, at) => perr(
             path,
             at,
             format!("{what}: expected a number, found `{tok}`"),
@@ -1304,7 +1315,7 @@ pub(crate) fn write_cloud(w: &mut impl Write, c: &PointCloud) -> std::io::Result
     w.write_all(&head)?;
     let mut buf: Vec<u8> = Vec::with_capacity(1 << 20);
     for i in 0..n {
-        let p = c.origin + c.positions[i];
+        let p = super::absolute(c.origin, c.positions[i]);
         for v in [p.x, p.y, p.z] {
             buf.extend_from_slice(&v.to_le_bytes());
         }
@@ -1382,7 +1393,7 @@ pub(crate) fn write_mesh(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> {
         Ok(())
     };
     for i in 0..n {
-        let p = m.origin + m.positions[i];
+        let p = super::absolute(m.origin, m.positions[i]);
         for v in [p.x, p.y, p.z] {
             buf.extend_from_slice(&v.to_le_bytes());
         }

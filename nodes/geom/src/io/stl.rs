@@ -192,7 +192,7 @@ pub(crate) fn write(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> {
     w.write_all(&n.to_le_bytes())?;
     let mut buf = Vec::with_capacity(50 * 4096);
     for tri in m.triangle_positions() {
-        let [a, b, c] = tri.map(|p| m.origin + p);
+        let [a, b, c] = tri.map(|p| super::absolute(m.origin, p));
         let nrm = (b - a).cross(c - a).normalize_or_zero();
         for v in [nrm, a, b, c] {
             for x in v.to_array() {

@@ -284,7 +284,7 @@ pub(crate) fn write(w: &mut impl Write, c: &PointCloud) -> std::io::Result<()> {
     }
     w.write_all(b"\n")?;
     for i in 0..c.len() {
-        let p = c.origin + c.positions[i];
+        let p = super::absolute(c.origin, c.positions[i]);
         write_f64(w, p.x)?;
         w.write_all(b" ")?;
         write_f64(w, p.y)?;

@@ -1,0 +1,9 @@
+//! Fuzz target: the Las reader must return Ok or an error for any bytes, never panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use montedoro_geom::io::{self, Format};
+
+fuzz_target!(|data: &[u8]| {
+    let _ = io::read_cloud_bytes(data, Format::Las);
+});

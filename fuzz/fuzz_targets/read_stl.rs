@@ -1,0 +1,10 @@
+//! Fuzz target: the Stl reader must return Ok or an error for any bytes, never panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use montedoro_geom::io::{self, Format};
+
+fuzz_target!(|data: &[u8]| {
+    let _ = io::read_cloud_bytes(data, Format::Stl);
+    let _ = io::read_mesh_bytes(data, Format::Stl);
+});
