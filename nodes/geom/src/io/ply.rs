@@ -900,8 +900,54 @@ fn read_vertices_fixed(
         }
         None => DVec3::ZERO,
     });
+    // Fast path for the usual scanner layout: little-endian float x y z, optional uchar rgb,
+    // nothing else kept.
+    let find = |t: Target| {
+        layout
+            .targets
+            .iter()
+            .zip(&offsets)
+            .find(|((tt, _), _)| *tt == t)
+            .map(|(&(_, ty), &(off, _))| (off, ty))
+    };
+    let fast_xyz = match (find(Target::X), find(Target::Y), find(Target::Z)) {
+        (Some((ox, Ty::F32)), Some((oy, Ty::F32)), Some((oz, Ty::F32))) if !be => {
+            Some([ox, oy, oz])
+        }
+        _ => None,
+    };
+    let fast_rgb = match (find(Target::R), find(Target::G), find(Target::B)) {
+        (Some((or, Ty::U8)), Some((og, Ty::U8)), Some((ob, Ty::U8))) => Some(Some([or, og, ob])),
+        (None, None, None) => Some(None),
+        _ => None,
+    };
+    let only_simple = layout.targets.iter().all(|(t, _)| {
+        matches!(
+            t,
+            Target::X | Target::Y | Target::Z | Target::R | Target::G | Target::B | Target::Skip
+        )
+    });
+    let fast = match (fast_xyz, fast_rgb, only_simple) {
+        (Some(xyz), Some(rgb), true) => Some((xyz, rgb)),
+        _ => None,
+    };
     let decode_chunk = |ci: usize, chunk: &[u8]| -> Result<VertexOut, (usize, DVec3)> {
         let mut out = VertexOut::with_capacity(layout, chunk.len() / stride);
+        if let Some(([ox, oy, oz], rgb)) = fast {
+            let f = |rec: &[u8], o: usize| f32::from_le_bytes(arr::<4>(rec, o)) as f64;
+            for (k, rec) in chunk.chunks_exact(stride).enumerate() {
+                let p = DVec3::new(f(rec, ox), f(rec, oy), f(rec, oz));
+                if !p.is_finite() {
+                    return Err((ci * CHUNK + k, p));
+                }
+                out.pos.push(p - origin);
+                if let Some([or, og, ob]) = rgb {
+                    let c = |o: usize| rec.get(o).copied().unwrap_or(0);
+                    out.col.push([c(or), c(og), c(ob)]);
+                }
+            }
+            return Ok(out);
+        }
         let mut vals = vec![0.0; el_props];
         for (k, rec) in chunk.chunks_exact(stride).enumerate() {
             decode_rec(rec, &mut vals);
