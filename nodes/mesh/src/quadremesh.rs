@@ -1,1 +1,0 @@
-//! Field-aligned quad remeshing.
