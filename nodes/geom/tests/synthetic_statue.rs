@@ -85,7 +85,7 @@ fn cloud_noise_matches_sigma_and_is_deterministic() {
     assert!((std - sigma).abs() < 0.05 * sigma, "std {std}");
     // Against the dense TIN too (unsigned distance: RMS ≈ sigma).
     let tin = statue_mesh(&StatueParams {
-        target_triangles: 200_000,
+        target_triangles: 120_000,
         ..p.clone()
     });
     let bvh = TriangleBvh::new(&tin);
