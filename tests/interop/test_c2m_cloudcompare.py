@@ -30,7 +30,9 @@ def _require_data():
 
 @pytest.fixture(scope="module")
 def cli():
-    """Builds the example once and returns its path."""
+    """Builds the example once and returns its path (or takes a prebuilt one from $C2M_CLI)."""
+    if os.environ.get("C2M_CLI"):
+        return Path(os.environ["C2M_CLI"])
     target = os.environ.get("CARGO_TARGET_DIR", str(ROOT / "target"))
     subprocess.run(
         ["cargo", "build", "--release", "-q", "-p", "montedoro-geom", "--example", "c2m_cli"],

@@ -120,6 +120,9 @@ pub fn cloud_to_mesh(
 
 use crate::Mesh;
 
+/// Per-point result: signed distance, unsigned distance, triangle, feature.
+type PointResult = (f64, f64, u32, Feature);
+
 /// Validates inputs and options and builds the mesh BVH.
 fn prepare(cloud: &PointCloud, mesh: &Mesh, opts: &C2mOptions) -> Result<TriangleBvh, C2mError> {
     cloud.validate()?;
@@ -177,28 +180,43 @@ pub fn cloud_to_bvh(
     }
     let shift = cloud.origin - mesh_origin;
     let max = opts.max_distance.unwrap_or(f64::INFINITY);
-    let per_point: Vec<(f64, f64, u32, Feature)> = cloud
-        .positions
-        .par_iter()
-        .with_min_len(256)
-        .map(|&p| {
-            let q = p + shift;
-            match bvh.closest_within(q, max) {
-                Some(cp) => {
-                    let d = cp.distance_squared.sqrt();
-                    let s = match opts.sign {
-                        SignMode::ClosestTriangle => match bvh.triangle(cp.triangle) {
-                            Some([a, b, c]) if (q - a).dot((b - a).cross(c - a)) < 0.0 => -d,
-                            _ => d,
-                        },
-                        SignMode::Unsigned => d,
+    // Visit points in Morton order (cache-friendly, and each query starts from the previous
+    // point's triangle); results are scattered back and do not depend on the order.
+    let order = morton_order(&cloud.positions);
+    let mut per_point: Vec<PointResult> = vec![(0.0, 0.0, u32::MAX, Feature::Face); cloud.len()];
+    let computed: Vec<Vec<(usize, PointResult)>> = order
+        .par_chunks(512)
+        .map(|chunk| {
+            let mut hint = None;
+            chunk
+                .iter()
+                .map(|&i| {
+                    let q = cloud.positions[i] + shift;
+                    let v = match bvh.closest_hinted(q, max, hint) {
+                        Some(cp) => {
+                            hint = Some(cp.triangle);
+                            let d = cp.distance_squared.sqrt();
+                            let s = match opts.sign {
+                                SignMode::ClosestTriangle => match bvh.triangle(cp.triangle) {
+                                    Some([a, b, c]) if (q - a).dot((b - a).cross(c - a)) < 0.0 => {
+                                        -d
+                                    }
+                                    _ => d,
+                                },
+                                SignMode::Unsigned => d,
+                            };
+                            (s, d, cp.triangle as u32, cp.feature)
+                        }
+                        None => (max, max, u32::MAX, Feature::Face),
                     };
-                    (s, d, cp.triangle as u32, cp.feature)
-                }
-                None => (max, max, u32::MAX, Feature::Face),
-            }
+                    (i, v)
+                })
+                .collect()
         })
         .collect();
+    for (i, v) in computed.into_iter().flatten() {
+        per_point[i] = v;
+    }
     let signed: Vec<f64> = per_point.iter().map(|x| x.0).collect();
     let unsigned: Vec<f64> = per_point.iter().map(|x| x.1).collect();
     let triangle: Vec<u32> = per_point.iter().map(|x| x.2).collect();
@@ -252,4 +270,30 @@ impl C2mResult {
         );
         out
     }
+}
+
+/// Point indices sorted by 21-bit-per-axis Morton code over the points' box (ties by index).
+fn morton_order(points: &[glam::DVec3]) -> Vec<usize> {
+    let b = crate::Aabb::from_points(points);
+    let size = b.size().max(glam::DVec3::splat(1e-300));
+    let spread = |mut x: u64| {
+        x &= 0x1f_ffff;
+        x = (x | x << 32) & 0x1f_0000_0000_ffff;
+        x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        x = (x | x << 2) & 0x1249_2492_4924_9249;
+        x
+    };
+    let mut keyed: Vec<(u64, usize)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let t = ((*p - b.min) / size).clamp(glam::DVec3::ZERO, glam::DVec3::ONE) * 2_097_151.0;
+            let code = spread(t.x as u64) | spread(t.y as u64) << 1 | spread(t.z as u64) << 2;
+            (code, i)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }

@@ -239,6 +239,13 @@ impl TriangleBvh {
 
     /// Like [`TriangleBvh::closest`], but only looks at triangles within distance `max` of `p`.
     pub fn closest_within(&self, p: DVec3, max: f64) -> Option<ClosestPoint> {
+        self.closest_hinted(p, max, None)
+    }
+
+    /// Like [`TriangleBvh::closest_within`], starting from fan-order triangle `hint` (e.g. the
+    /// previous query's answer for a nearby point) as an upper bound. The result is the same
+    /// with any hint; a good one only makes the search faster.
+    pub fn closest_hinted(&self, p: DVec3, max: f64, hint: Option<usize>) -> Option<ClosestPoint> {
         if self.tris.is_empty() || !p.is_finite() || max.is_nan() {
             return None;
         }
@@ -249,6 +256,16 @@ impl TriangleBvh {
         };
         let mut best: Option<(f64, u32, usize, DVec3, Feature)> = None;
         let mut best_d = max2;
+        if let Some(s) = hint.and_then(|h| self.slot.get(h)).map(|&s| s as usize)
+            && let Some(&[a, b, c]) = self.tris.get(s)
+        {
+            let (q, f) = closest_point_on_triangle(p, a, b, c);
+            let d = q.distance_squared(p);
+            if d <= best_d {
+                best = Some((d, self.tri_id[s], s, q, f));
+                best_d = d;
+            }
+        }
         let mut stack: Vec<(usize, f64)> = Vec::with_capacity(64);
         stack.push((0, self.boxes[0].distance_squared(p)));
         while let Some((node, lb)) = stack.pop() {
