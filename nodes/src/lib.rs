@@ -1,9 +1,50 @@
 //! Montedoro's node types: thin files that declare ports and parameters and call algorithms in
 //! `montedoro-geom` (and siblings). [`registry`] is the one ordered list of every node type.
 
-use montedoro_engine::Registry;
+pub mod nodes;
+pub mod values;
+
+use montedoro_engine::{NodeType, Registry};
+use std::sync::Arc;
+
+/// Every geometry node type, in menu order (after the engine's generic nodes).
+pub fn node_types() -> Vec<Arc<dyn NodeType>> {
+    use nodes::*;
+    vec![
+        // Input
+        load_point_cloud::node(),
+        load_mesh::node(),
+        synthetic_church::node(),
+        synthetic_statue::node(),
+        // Cloud
+        transform::cloud_node(),
+        merge::cloud_node(),
+        crop::cloud_node(),
+        cloud_filters::voxel_node(),
+        cloud_filters::sor_node(),
+        cloud_filters::normals_node(),
+        // Mesh
+        transform::mesh_node(),
+        merge::mesh_node(),
+        crop::mesh_node(),
+        // Validation
+        mesh_stats::node(),
+        c2m::node(),
+        // Output
+        save_point_cloud::node(),
+        save_mesh::node(),
+    ]
+}
 
 /// Every node type and value codec, in menu order: the engine's generic nodes first.
 pub fn registry() -> Registry {
-    Registry::with_builtins()
+    let mut r = Registry::with_builtins();
+    for c in values::codecs() {
+        r.add_codec(c);
+    }
+    for t in node_types() {
+        // Duplicate ids are caught by the registry test; registration itself cannot fail otherwise.
+        let _ = r.add(t);
+    }
+    r
 }

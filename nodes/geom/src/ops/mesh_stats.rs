@@ -19,7 +19,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 /// Statistics of a mesh; see the module docs for the counting conventions.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct MeshStats {
     /// Number of vertices (referenced or not).
     pub vertices: usize,
