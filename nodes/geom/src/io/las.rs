@@ -53,9 +53,23 @@ pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointClo
     let mut gps: Vec<f64> = Vec::with_capacity(if has_gps { cap } else { 0 });
     let mut first = true;
     let mut read = 0u64;
+    let record_len = u64::from(pf.len()).max(1);
+    if !pf.is_compressed && declared > bytes.len() as u64 / record_len {
+        return Err(IoError::parse(
+            path,
+            format,
+            Position::Point(0),
+            format!(
+                "header declares {declared} points of {record_len} bytes, the file holds at most {}",
+                bytes.len() as u64 / record_len
+            ),
+        ));
+    }
+    // Batches of at most ~8 MiB of records, whatever the declared record length.
+    let batch = BATCH.min(((8 << 20) / record_len).max(1));
     while read < declared {
         let pd = reader
-            .read_points(BATCH.min(declared - read))
+            .read_points(batch.min(declared - read))
             .map_err(|e| lerr(path, e))?;
         if pd.is_empty() {
             return Err(IoError::parse(
