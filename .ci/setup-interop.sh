@@ -18,7 +18,7 @@ fi
 
 PY_PACKAGES=(
   "ifcopenshell==0.9.0.post1" pytest "cadquery-ocp==8.0.1" gmsh "open3d-cpu"
-  laspy lazrs pymeshlab fast-simplification trimesh geomdl pymeshfix numpy
+  laspy lazrs pymeshlab fast-simplification trimesh geomdl pymeshfix numpy pyinstantmeshes
 )
 stamp=.venv/.montedoro-interop-v1
 if [ ! -f "$stamp" ]; then

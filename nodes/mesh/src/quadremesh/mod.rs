@@ -1,0 +1,735 @@
+//! Field-aligned quad remeshing: triangle (or polygon) mesh in, quad mesh out, at a target face
+//! count with optional curvature-adaptive density, preserved open boundaries and sharp creases.
+//!
+//! Pipeline ([`quad_remesh`]):
+//! 1. **Prepare**: triangulate, check that the input is manifold and consistently oriented,
+//!    detect features (boundary edges, and creases whose dihedral angle exceeds
+//!    `crease_angle_deg`, keeping only crease chains long enough to be real), and a target edge
+//!    length per input vertex from the target face count, the area and — with `adaptive > 0` —
+//!    the curvature.
+//! 2. **Remesh**: an isotropic remesh of the input at that length (split long edges, collapse
+//!    short ones with link-condition and normal checks, flip towards valence 6, tangential
+//!    relaxation with projection onto the input). Features are kept as edge chains; corners are
+//!    never moved.
+//! 3. **Orientation field**: a 4-RoSy field on the working mesh (breadth-first initialisation,
+//!    Gauss–Seidel smoothing), held to feature tangents and pulled to principal curvature
+//!    directions where curvature is anisotropic.
+//! 4. **Extraction**: triangles are paired into quads whose sides follow the field (greedy by
+//!    score, then augmenting paths). With `pure_quad` every face is then split once,
+//!    Catmull–Clark style (a quad into four, a left-over triangle into three), so the output is
+//!    100 % quads; otherwise the paired mesh is the quad-dominant output. The working density is
+//!    recalibrated until the final count is within [`FACE_COUNT_TOLERANCE`] of the target.
+//! 5. **Relax**: output vertices are relaxed tangentially and projected onto the input.
+//!
+//! Guarantees, by construction (every local operation preserves them) and checked by the tests:
+//! a closed input gives a closed output, no non-manifold edges or vertices, orientation
+//! consistent with the input, boundary loops map to boundary loops, genus is kept, and the output
+//! is a pure function of the input and the options (no dependence on thread count).
+//!
+//! Unlike Instant Meshes this does not extract the quads from a 4-PoSy position field: the
+//! quads come from pairing a field-guided triangulation, which is what makes the topological
+//! guarantees hold on every input (see [`Method`]).
+
+mod field;
+mod pairing;
+mod work;
+
+use glam::DVec3;
+use montedoro_geom::mesh::MeshError;
+use montedoro_geom::ops::mesh_stats::mesh_stats;
+use montedoro_geom::spatial::TriangleBvh;
+use montedoro_geom::{Faces, Mesh};
+use rayon::prelude::*;
+use std::collections::{HashMap, HashSet};
+use std::time::Instant;
+
+use field::{Adjacency, orientation_field, vertex_normals};
+use work::{CORNER, FEATURE, SMOOTH, Surface, WorkMesh, key};
+
+/// Relative tolerance on the output face count that the calibration aims for.
+pub const FACE_COUNT_TOLERANCE: f64 = 0.05;
+
+/// Options of [`quad_remesh`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuadRemeshOptions {
+    /// Target number of output faces. Default 5000; at least 6.
+    pub target_faces: usize,
+    /// Adaptive density, 0–100. 0 (default) gives uniform quads; 100 makes quads much smaller
+    /// where curvature is high (Rhino's "adaptive size"). Values outside are clamped.
+    pub adaptive: f64,
+    /// Convert every face to a quad (default `true`). When `false` the output is quad-dominant
+    /// and keeps a few triangles.
+    pub pure_quad: bool,
+    /// Dihedral angle in degrees above which an edge is a sharp crease to preserve. Default 45;
+    /// 180 or more disables crease detection (boundaries are always preserved).
+    pub crease_angle_deg: f64,
+    /// Gauss–Seidel sweeps of the orientation field. Default 30.
+    pub smoothing_iterations: usize,
+    /// Isotropic remeshing rounds. Default 6.
+    pub remesh_iterations: usize,
+    /// Tangential relaxation passes on the output. Default 3.
+    pub relax_iterations: usize,
+    /// Seed of the field's initial direction where nothing else fixes it. Default 0.
+    pub seed: u64,
+}
+
+impl Default for QuadRemeshOptions {
+    fn default() -> Self {
+        Self {
+            target_faces: 5000,
+            adaptive: 0.0,
+            pure_quad: true,
+            crease_angle_deg: 45.0,
+            smoothing_iterations: 30,
+            remesh_iterations: 6,
+            relax_iterations: 3,
+            seed: 0,
+        }
+    }
+}
+
+/// How the quads were extracted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Field-aligned triangle pairing of the working triangulation, then one Catmull–Clark-style
+    /// split of every face (pure quad).
+    PairedSplit,
+    /// Field-aligned triangle pairing alone (quad dominant).
+    Paired,
+}
+
+/// Wall-clock seconds per phase.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Input checks, features and sizing.
+    pub prepare: f64,
+    /// Isotropic remeshing of the working triangulation.
+    pub remesh: f64,
+    /// Orientation field.
+    pub field: f64,
+    /// Pairing and splitting.
+    pub extract: f64,
+    /// Output relaxation and projection.
+    pub relax: f64,
+}
+
+/// What [`quad_remesh`] produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuadRemeshReport {
+    /// Output faces.
+    pub faces: usize,
+    /// Output quads.
+    pub quads: usize,
+    /// Output triangles.
+    pub triangles: usize,
+    /// Output faces with more than four sides.
+    pub other_polygons: usize,
+    /// `quads / faces`.
+    pub quad_share: f64,
+    /// Share of interior vertices with exactly four edges.
+    pub valence4_share: f64,
+    /// Interior vertices whose valence is not 4.
+    pub singularities: usize,
+    /// Boundary edges of the output (0 when the input is closed).
+    pub boundary_edges: usize,
+    /// Feature edges (creases and boundary) of the input that were preserved.
+    pub feature_edges: usize,
+    /// Triangles of the final working triangulation.
+    pub working_triangles: usize,
+    /// Working triangles that found no partner.
+    pub unpaired_triangles: usize,
+    /// Calibration rounds used to meet the face count.
+    pub calibration_rounds: usize,
+    /// Extraction method.
+    pub method: Method,
+    /// Time per phase.
+    pub times: PhaseTimes,
+}
+
+/// Why [`quad_remesh`] refused an input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum QuadRemeshError {
+    /// The mesh breaks a [`Mesh`] invariant (index out of range, NaN coordinate, …).
+    #[error("invalid input mesh: {0}")]
+    Invalid(#[from] MeshError),
+    /// No face with three distinct vertices.
+    #[error("the input mesh has no usable faces")]
+    Empty,
+    /// The surface has no area.
+    #[error("the input mesh has zero surface area")]
+    ZeroArea,
+    /// Edges shared by more than two faces.
+    #[error("the input has {count} non-manifold edges; repair it first")]
+    NonManifoldEdges {
+        /// Number of such edges.
+        count: usize,
+    },
+    /// Vertices whose faces form more than one fan.
+    #[error("the input has {count} non-manifold vertices; repair it first")]
+    NonManifoldVertices {
+        /// Number of such vertices.
+        count: usize,
+    },
+    /// Neighbouring faces with opposite windings.
+    #[error("the input faces are not consistently oriented; repair it first")]
+    InconsistentOrientation,
+    /// Target face count too small.
+    #[error("target_faces is {target}, at least {min} is needed")]
+    TargetTooSmall {
+        /// Requested count.
+        target: usize,
+        /// Smallest accepted count.
+        min: usize,
+    },
+}
+
+/// Triangulated, compacted input.
+struct Input {
+    pos: Vec<DVec3>,
+    tris: Vec<[u32; 3]>,
+}
+
+fn triangulate(mesh: &Mesh) -> Input {
+    let mut map = vec![u32::MAX; mesh.positions.len()];
+    let mut pos = Vec::new();
+    let mut tris = Vec::new();
+    let mut id = |v: u32, pos: &mut Vec<DVec3>| {
+        let m = &mut map[v as usize];
+        if *m == u32::MAX {
+            *m = pos.len() as u32;
+            pos.push(mesh.positions[v as usize]);
+        }
+        *m
+    };
+    for f in mesh.faces.iter() {
+        let mut local: Vec<[u32; 3]> = Vec::new();
+        if f.len() == 4 {
+            let p = |i: usize| mesh.positions[f[i] as usize];
+            if p(0).distance_squared(p(2)) <= p(1).distance_squared(p(3)) {
+                local.push([f[0], f[1], f[2]]);
+                local.push([f[0], f[2], f[3]]);
+            } else {
+                local.push([f[1], f[2], f[3]]);
+                local.push([f[1], f[3], f[0]]);
+            }
+        } else {
+            for k in 1..f.len() - 1 {
+                local.push([f[0], f[k], f[k + 1]]);
+            }
+        }
+        for t in local {
+            if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+                tris.push([id(t[0], &mut pos), id(t[1], &mut pos), id(t[2], &mut pos)]);
+            }
+        }
+    }
+    Input { pos, tris }
+}
+
+/// Boundary and long crease edges of the input.
+fn features(inp: &Input, crease_deg: f64, min_chain: f64) -> (HashSet<(u32, u32)>, Vec<bool>) {
+    let mut half: Vec<(u32, u32, u32)> = Vec::with_capacity(inp.tris.len() * 3);
+    for (f, t) in inp.tris.iter().enumerate() {
+        for k in 0..3 {
+            half.push((t[k], t[(k + 1) % 3], f as u32));
+        }
+    }
+    half.sort_unstable();
+    let normal = |f: u32| {
+        let [a, b, c] = inp.tris[f as usize].map(|v| inp.pos[v as usize]);
+        (b - a).cross(c - a).normalize_or_zero()
+    };
+    let cos_t = crease_deg.to_radians().cos();
+    let mut boundary_v = vec![false; inp.pos.len()];
+    let mut feat = HashSet::new();
+    let mut creases: Vec<(u32, u32)> = Vec::new();
+    for &(a, b, f) in &half {
+        match half.binary_search_by(|h| (h.0, h.1).cmp(&(b, a))) {
+            Err(_) => {
+                feat.insert(key(a, b));
+                boundary_v[a as usize] = true;
+                boundary_v[b as usize] = true;
+            }
+            Ok(j) => {
+                if a < b && crease_deg < 180.0 && normal(f).dot(normal(half[j].2)) < cos_t {
+                    creases.push((a, b));
+                }
+            }
+        }
+    }
+    // Keep crease chains (connected through vertices) whose total length reaches `min_chain`.
+    let n = inp.pos.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    for &(a, b) in &creases {
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        if ra != rb {
+            parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+    let mut length: HashMap<u32, f64> = HashMap::new();
+    for &(a, b) in &creases {
+        let r = find(&mut parent, a);
+        *length.entry(r).or_insert(0.0) += inp.pos[a as usize].distance(inp.pos[b as usize]);
+    }
+    for &(a, b) in &creases {
+        let r = find(&mut parent, a);
+        if length.get(&r).copied().unwrap_or(0.0) >= min_chain {
+            feat.insert(key(a, b));
+        }
+    }
+    (feat, boundary_v)
+}
+
+/// Target edge length per input vertex: `base` scaled by curvature when `adaptive > 0`, with
+/// the same total face budget as the uniform length.
+fn vertex_sizes(inp: &Input, base: f64, adaptive: f64) -> Vec<f64> {
+    let n = inp.pos.len();
+    let beta = 4.0 * (adaptive / 100.0).clamp(0.0, 1.0);
+    if beta <= 0.0 {
+        return vec![base; n];
+    }
+    let normals = vertex_normals(&inp.pos, &inp.tris);
+    let adj = Adjacency::new(n, &inp.tris);
+    let mut area = vec![0.0; n];
+    for t in &inp.tris {
+        let [a, b, c] = t.map(|v| inp.pos[v as usize]);
+        let ar = 0.5 * (b - a).cross(c - a).length() / 3.0;
+        for &v in t {
+            area[v as usize] += ar;
+        }
+    }
+    let mut k: Vec<f64> = (0..n)
+        .map(|v| {
+            let nb = adj.of(v);
+            if nb.is_empty() {
+                return 0.0;
+            }
+            nb.iter()
+                .map(|&w| {
+                    let d = inp.pos[w as usize].distance(inp.pos[v]).max(1e-300);
+                    normals[v].dot(normals[w as usize]).clamp(-1.0, 1.0).acos() / d
+                })
+                .sum::<f64>()
+                / nb.len() as f64
+        })
+        .collect();
+    for _ in 0..4 {
+        k = (0..n)
+            .map(|v| {
+                let nb = adj.of(v);
+                (k[v] + nb.iter().map(|&w| k[w as usize]).sum::<f64>()) / (1 + nb.len()) as f64
+            })
+            .collect();
+    }
+    let s: Vec<f64> = k
+        .iter()
+        .map(|&kv| 1.0 / (1.0 + beta * kv * base).max(1.0))
+        .map(|x| x.max(0.15))
+        .collect();
+    // Keep ∫ 1/L² dA equal to the uniform budget.
+    let (mut num, mut den) = (0.0, 0.0);
+    for v in 0..n {
+        num += area[v] / (s[v] * s[v]);
+        den += area[v];
+    }
+    let c = if den > 0.0 && num > 0.0 {
+        (num / den).sqrt()
+    } else {
+        1.0
+    };
+    s.iter().map(|x| base * x * c).collect()
+}
+
+/// Output polygon mesh with per-vertex classes and feature edges, before relaxation.
+struct Poly {
+    pos: Vec<DVec3>,
+    faces: Faces,
+    class: Vec<u8>,
+    feat: HashSet<(u32, u32)>,
+}
+
+/// One Catmull–Clark-style split: every face becomes quads around its centroid.
+fn split_all(pos: &[DVec3], polys: &[Vec<u32>], class: &[u8], feat: &HashSet<(u32, u32)>) -> Poly {
+    let mut out_pos = pos.to_vec();
+    let mut out_class = class.to_vec();
+    let mut out_feat = HashSet::new();
+    let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut faces = Faces::with_capacity(polys.len() * 4, 4);
+    for f in polys {
+        let k = f.len();
+        let c = out_pos.len() as u32;
+        out_pos.push(f.iter().map(|&v| pos[v as usize]).sum::<DVec3>() / k as f64);
+        out_class.push(SMOOTH);
+        let mut m = Vec::with_capacity(k);
+        for i in 0..k {
+            let (a, b) = (f[i], f[(i + 1) % k]);
+            let e = key(a, b);
+            let id = *mid.entry(e).or_insert_with(|| {
+                let id = out_pos.len() as u32;
+                out_pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
+                if feat.contains(&e) {
+                    out_class.push(FEATURE);
+                    out_feat.insert(key(a, id));
+                    out_feat.insert(key(id, b));
+                } else {
+                    out_class.push(SMOOTH);
+                }
+                id
+            });
+            m.push(id);
+        }
+        for i in 0..k {
+            faces.push(&[f[i], m[i], c, m[(i + k - 1) % k]]);
+        }
+    }
+    Poly {
+        pos: out_pos,
+        faces,
+        class: out_class,
+        feat: out_feat,
+    }
+}
+
+fn newell(pos: &[DVec3], f: &[u32]) -> DVec3 {
+    let mut n = DVec3::ZERO;
+    for i in 0..f.len() {
+        n += pos[f[i] as usize].cross(pos[f[(i + 1) % f.len()] as usize]);
+    }
+    n
+}
+
+/// Tangential relaxation of a polygon mesh with projection; feature vertices slide along their
+/// feature line, corners stay; moves that flip a face are undone.
+fn relax_polys(poly: &mut Poly, surface: &Surface<'_>, iterations: usize) {
+    let n = poly.pos.len();
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for f in poly.faces.iter() {
+        for i in 0..f.len() {
+            let (a, b) = (f[i], f[(i + 1) % f.len()]);
+            pairs.push((a, b));
+            pairs.push((b, a));
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut off = vec![0usize; n + 1];
+    for &(a, _) in &pairs {
+        off[a as usize + 1] += 1;
+    }
+    for i in 0..n {
+        off[i + 1] += off[i];
+    }
+    let nbr: Vec<u32> = pairs.iter().map(|p| p.1).collect();
+    for _ in 0..iterations {
+        let mut vn = vec![DVec3::ZERO; n];
+        for f in poly.faces.iter() {
+            let fnorm = newell(&poly.pos, f);
+            for &v in f {
+                vn[v as usize] += fnorm;
+            }
+        }
+        let p = &poly.pos;
+        let (class, feat) = (&poly.class, &poly.feat);
+        let new: Vec<DVec3> = (0..n)
+            .into_par_iter()
+            .map(|v| {
+                let nb = &nbr[off[v]..off[v + 1]];
+                if nb.is_empty() || class[v] == CORNER {
+                    return p[v];
+                }
+                let target = if class[v] == FEATURE {
+                    let f: Vec<DVec3> = nb
+                        .iter()
+                        .filter(|&&w| feat.contains(&key(v as u32, w)))
+                        .map(|&w| p[w as usize])
+                        .collect();
+                    if f.len() != 2 {
+                        return p[v];
+                    }
+                    let dir = (f[1] - f[0]).normalize_or_zero();
+                    p[v] + dir * dir.dot(0.5 * (f[0] + f[1]) - p[v])
+                } else {
+                    let c = nb.iter().map(|&w| p[w as usize]).sum::<DVec3>() / nb.len() as f64;
+                    let nv = vn[v].normalize_or_zero();
+                    let d = c - p[v];
+                    p[v] + d - nv * nv.dot(d)
+                };
+                surface.project(target).0
+            })
+            .collect();
+        let old = std::mem::replace(&mut poly.pos, new);
+        for _ in 0..3 {
+            let mut bad = Vec::new();
+            for f in poly.faces.iter() {
+                let (o, m) = (newell(&old, f), newell(&poly.pos, f));
+                if m.dot(o) <= 0.1 * m.length() * o.length() {
+                    bad.extend_from_slice(f);
+                }
+            }
+            if bad.is_empty() {
+                break;
+            }
+            for v in bad {
+                poly.pos[v as usize] = old[v as usize];
+            }
+        }
+    }
+}
+
+/// Remeshes `mesh` into a (pure or dominant) quad mesh; see the module docs.
+pub fn quad_remesh(
+    mesh: &Mesh,
+    opts: &QuadRemeshOptions,
+) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
+    const MIN_TARGET: usize = 6;
+    if opts.target_faces < MIN_TARGET {
+        return Err(QuadRemeshError::TargetTooSmall {
+            target: opts.target_faces,
+            min: MIN_TARGET,
+        });
+    }
+    let t0 = Instant::now();
+    let mut times = PhaseTimes::default();
+    mesh.validate()?;
+    let inp = triangulate(mesh);
+    if inp.tris.is_empty() {
+        return Err(QuadRemeshError::Empty);
+    }
+    let tri_mesh = Mesh::from_triangles(inp.pos.clone(), &inp.tris);
+    let stats = mesh_stats(&tri_mesh)?;
+    if stats.non_manifold_edges > 0 {
+        return Err(QuadRemeshError::NonManifoldEdges {
+            count: stats.non_manifold_edges,
+        });
+    }
+    if stats.non_manifold_vertices > 0 {
+        return Err(QuadRemeshError::NonManifoldVertices {
+            count: stats.non_manifold_vertices,
+        });
+    }
+    if !stats.is_consistently_oriented {
+        return Err(QuadRemeshError::InconsistentOrientation);
+    }
+    if stats.area.is_nan() || stats.area <= 0.0 {
+        return Err(QuadRemeshError::ZeroArea);
+    }
+    let target = opts.target_faces as f64;
+    // Working triangles per output face: pure quad ≈ 2N + unpaired; dominant ≈ N/2 + unpaired/2.
+    let per_face = if opts.pure_quad { 1.0 / 2.05 } else { 1.9 };
+    let n_work = (target * per_face).max(4.0);
+    let base = (4.0 * stats.area / (3f64.sqrt() * n_work)).sqrt();
+    let (feat, boundary) = features(&inp, opts.crease_angle_deg, 2.0 * base);
+    let feature_edges = feat.len();
+    let sizes = vertex_sizes(&inp, base, opts.adaptive);
+    let bvh = TriangleBvh::new(&tri_mesh);
+    let mut tri_size: Vec<f64> = inp
+        .tris
+        .iter()
+        .map(|t| t.iter().map(|&v| sizes[v as usize]).sum::<f64>() / 3.0)
+        .collect();
+    let corner_cos = (opts.crease_angle_deg.min(179.0)).to_radians().cos();
+    let mut work = WorkMesh::new(
+        inp.pos.clone(),
+        inp.tris.clone(),
+        feat,
+        boundary,
+        sizes,
+        corner_cos,
+    );
+    times.prepare = t0.elapsed().as_secs_f64();
+
+    let mut rounds = 0;
+    let result = loop {
+        rounds += 1;
+        let t1 = Instant::now();
+        {
+            let surface = Surface {
+                bvh: &bvh,
+                tri_size: &tri_size,
+            };
+            if rounds == 1 {
+                work.split_long(4.0 / 3.0, 16);
+                work.collapse_short(0.8, 4.0 / 3.0);
+            }
+            let iters = if rounds == 1 {
+                opts.remesh_iterations
+            } else {
+                opts.remesh_iterations.div_ceil(2)
+            };
+            for _ in 0..iters {
+                work.split_long(4.0 / 3.0, 1);
+                work.collapse_short(0.8, 4.0 / 3.0);
+                work.flip_valence();
+                work.relax(&surface);
+            }
+        }
+        times.remesh += t1.elapsed().as_secs_f64();
+        let t2 = Instant::now();
+        let c = work.compact();
+        let adj = Adjacency::new(c.pos.len(), &c.tris);
+        let h = c.size.iter().sum::<f64>() / c.size.len().max(1) as f64;
+        let mut fld = orientation_field(
+            &c.pos,
+            &c.tris,
+            &c.class,
+            &c.feat,
+            &adj,
+            h,
+            opts.smoothing_iterations,
+            1.0,
+        );
+        if opts.seed != 0 {
+            let ang = (opts.seed % 360) as f64 * std::f64::consts::PI / 720.0;
+            for (d, n) in fld.dir.iter_mut().zip(&fld.normal) {
+                *d = (*d * ang.cos() + n.cross(*d) * ang.sin()).normalize_or_zero();
+            }
+        }
+        times.field += t2.elapsed().as_secs_f64();
+        let t3 = Instant::now();
+        let paired = pairing::pair_triangles(&c.pos, &c.tris, &c.feat, &fld);
+        let (q, t) = (paired.quads.len(), paired.tris.len());
+        let predicted = if opts.pure_quad { 4 * q + 3 * t } else { q + t } as f64;
+        times.extract += t3.elapsed().as_secs_f64();
+        let off = predicted / target;
+        if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.6 || rounds >= 4 {
+            break (c, paired);
+        }
+        let ratio = off.sqrt().clamp(0.5, 2.0);
+        for s in work.size.iter_mut() {
+            *s *= ratio;
+        }
+        for s in tri_size.iter_mut() {
+            *s *= ratio;
+        }
+    };
+    let (c, paired) = result;
+    let t3 = Instant::now();
+    let polys: Vec<Vec<u32>> = paired
+        .quads
+        .iter()
+        .map(|q| q.to_vec())
+        .chain(paired.tris.iter().map(|t| t.to_vec()))
+        .collect();
+    let mut poly = if opts.pure_quad {
+        split_all(&c.pos, &polys, &c.class, &c.feat)
+    } else {
+        let mut faces = Faces::with_capacity(polys.len(), 4);
+        for f in &polys {
+            faces.push(f);
+        }
+        Poly {
+            pos: c.pos.clone(),
+            faces,
+            class: c.class.clone(),
+            feat: c.feat.clone(),
+        }
+    };
+    times.extract += t3.elapsed().as_secs_f64();
+    let t4 = Instant::now();
+    let surface = Surface {
+        bvh: &bvh,
+        tri_size: &tri_size,
+    };
+    // Project the split points first, then relax.
+    let projected: Vec<DVec3> = poly.pos.par_iter().map(|&p| surface.project(p).0).collect();
+    let before = std::mem::replace(&mut poly.pos, projected);
+    let flipped: Vec<u32> = poly
+        .faces
+        .iter()
+        .filter(|f| {
+            let (o, m) = (newell(&before, f), newell(&poly.pos, f));
+            m.dot(o) <= 0.1 * m.length() * o.length()
+        })
+        .flat_map(|f| f.to_vec())
+        .collect();
+    for v in flipped {
+        poly.pos[v as usize] = before[v as usize];
+    }
+    relax_polys(&mut poly, &surface, opts.relax_iterations);
+    times.relax = t4.elapsed().as_secs_f64();
+
+    let out = Mesh {
+        origin: mesh.origin,
+        positions: poly.pos,
+        faces: poly.faces,
+        ..Default::default()
+    };
+    let report = summarize(&out, feature_edges, &c, &paired, rounds, opts, times);
+    Ok((out, report))
+}
+
+fn summarize(
+    out: &Mesh,
+    feature_edges: usize,
+    c: &work::Compact,
+    paired: &pairing::Paired,
+    rounds: usize,
+    opts: &QuadRemeshOptions,
+    times: PhaseTimes,
+) -> QuadRemeshReport {
+    let (mut quads, mut triangles, mut other) = (0, 0, 0);
+    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(out.faces.indices().len());
+    for f in out.faces.iter() {
+        match f.len() {
+            3 => triangles += 1,
+            4 => quads += 1,
+            _ => other += 1,
+        }
+        for i in 0..f.len() {
+            edges.push(key(f[i], f[(i + 1) % f.len()]));
+        }
+    }
+    edges.sort_unstable();
+    let n = out.positions.len();
+    let mut valence = vec![0usize; n];
+    let mut on_boundary = vec![false; n];
+    let mut boundary_edges = 0;
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i;
+        while j < edges.len() && edges[j] == edges[i] {
+            j += 1;
+        }
+        let (a, b) = edges[i];
+        valence[a as usize] += 1;
+        valence[b as usize] += 1;
+        if j - i == 1 {
+            boundary_edges += 1;
+            on_boundary[a as usize] = true;
+            on_boundary[b as usize] = true;
+        }
+        i = j;
+    }
+    let interior: Vec<usize> = (0..n)
+        .filter(|&v| valence[v] > 0 && !on_boundary[v])
+        .collect();
+    let regular = interior.iter().filter(|&&v| valence[v] == 4).count();
+    let faces = out.faces.len();
+    QuadRemeshReport {
+        faces,
+        quads,
+        triangles,
+        other_polygons: other,
+        quad_share: quads as f64 / faces.max(1) as f64,
+        valence4_share: regular as f64 / interior.len().max(1) as f64,
+        singularities: interior.len() - regular,
+        boundary_edges,
+        feature_edges,
+        working_triangles: c.tris.len(),
+        unpaired_triangles: paired.tris.len(),
+        calibration_rounds: rounds,
+        method: if opts.pure_quad {
+            Method::PairedSplit
+        } else {
+            Method::Paired
+        },
+        times,
+    }
+}

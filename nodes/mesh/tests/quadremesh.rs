@@ -1,0 +1,433 @@
+//! Quad remeshing: topology guarantees (closed, manifold, oriented, same genus, boundaries and
+//! creases kept), face-count targets, quad shares, adaptive density, errors and byte-identical
+//! output across runs and thread counts, on reference shapes, random perturbations and a real
+//! genus-4 scan.
+
+use glam::DVec3;
+use montedoro_geom::Mesh;
+use montedoro_geom::codec::encode_mesh;
+use montedoro_geom::ops::mesh_stats::{MeshStats, mesh_stats};
+use montedoro_geom::rng::Rng;
+use montedoro_geom::synthetic::shapes::{box_mesh, torus, uv_sphere};
+use montedoro_mesh::quadremesh::{QuadRemeshError, QuadRemeshOptions, quad_remesh};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn opts(target: usize) -> QuadRemeshOptions {
+    QuadRemeshOptions {
+        target_faces: target,
+        ..Default::default()
+    }
+}
+
+fn stats(m: &Mesh) -> MeshStats {
+    mesh_stats(m).expect("valid output")
+}
+
+/// Checks that hold for every output; returns the output stats.
+fn check_sound(input: &Mesh, out: &Mesh, target: usize, tol: f64) -> MeshStats {
+    let si = stats(input);
+    let so = stats(out);
+    assert_eq!(so.non_manifold_edges, 0, "non-manifold edges");
+    assert_eq!(so.non_manifold_vertices, 0, "non-manifold vertices");
+    assert!(so.is_consistently_oriented, "orientation");
+    assert_eq!(so.degenerate_faces, 0, "degenerate faces");
+    assert_eq!(so.unreferenced_vertices, 0);
+    assert_eq!(so.components, si.components);
+    if si.boundary_edges == 0 {
+        assert_eq!(so.boundary_edges, 0, "closed in, closed out");
+        assert_eq!(so.genus, si.genus, "genus");
+        // Same orientation as the input: the enclosed volume keeps its sign.
+        assert!(so.volume * si.volume > 0.0);
+        assert!((so.volume - si.volume).abs() < 0.1 * si.volume.abs());
+    } else {
+        assert_eq!(so.boundary_loops, si.boundary_loops, "boundary loops");
+    }
+    let off = (so.faces as f64 - target as f64).abs() / target as f64;
+    assert!(off <= tol, "{} faces for target {target}", so.faces);
+    so
+}
+
+#[test]
+fn sphere_closed_pure_quad_on_target() {
+    let m = uv_sphere(DVec3::ZERO, 1.0, 32, 16);
+    let (out, rep) = quad_remesh(&m, &opts(1500)).expect("remesh");
+    let s = check_sound(&m, &out, 1500, 0.10);
+    assert_eq!(s.quads, s.faces);
+    assert_eq!(rep.quad_share, 1.0);
+    assert_eq!(s.genus, Some(0));
+    // Vertices lie on the input surface (within the chord error of the 32×16 sphere).
+    for p in &out.positions {
+        assert!((p.length() - 1.0).abs() < 0.02, "{p}");
+    }
+    assert!(rep.valence4_share > 0.85, "{}", rep.valence4_share);
+    // A closed genus-0 quad mesh has Σ(4 − valence) = 8 over its vertices.
+    assert!(rep.singularities >= 8);
+}
+
+#[test]
+fn torus_keeps_genus_one() {
+    let m = torus(DVec3::ZERO, 2.0, 0.7, 48, 20);
+    let (out, rep) = quad_remesh(&m, &opts(2000)).expect("remesh");
+    let s = check_sound(&m, &out, 2000, 0.10);
+    assert_eq!(s.genus, Some(1));
+    assert_eq!(rep.quads, rep.faces);
+    assert!(rep.valence4_share > 0.9, "{}", rep.valence4_share);
+}
+
+fn on_box_face(p: DVec3, axis: usize, value: f64) -> bool {
+    (p[axis] - value).abs() < 1e-9
+}
+
+#[test]
+fn cube_creases_are_edges_of_the_output() {
+    let m = box_mesh(DVec3::ZERO, DVec3::ONE);
+    let (out, rep) = quad_remesh(&m, &opts(600)).expect("remesh");
+    let s = check_sound(&m, &out, 600, 0.10);
+    assert_eq!(s.genus, Some(0));
+    assert_eq!(rep.feature_edges, 12);
+    // Every vertex on the cube, every face flat on one side of it.
+    for p in &out.positions {
+        let d = (0..3)
+            .map(|a| p[a].abs().min((p[a] - 1.0).abs()))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-9, "{p} off the cube");
+    }
+    for f in out.faces.iter() {
+        let flat = (0..3).any(|a| {
+            [0.0, 1.0].iter().any(|&v| {
+                f.iter()
+                    .all(|&i| on_box_face(out.positions[i as usize], a, v))
+            })
+        });
+        assert!(flat, "face {f:?} folds over a crease");
+    }
+    // The twelve edges of the cube are covered by output edges: total length 12.
+    let mut along = 0.0;
+    for f in out.faces.iter() {
+        for k in 0..f.len() {
+            let (a, b) = (
+                out.positions[f[k] as usize],
+                out.positions[f[(k + 1) % f.len()] as usize],
+            );
+            let on_edge = |p: DVec3| {
+                (0..3)
+                    .filter(|&ax| p[ax].abs() < 1e-9 || (p[ax] - 1.0).abs() < 1e-9)
+                    .count()
+                    >= 2
+            };
+            // Both ends on the same cube edge: they share two extreme coordinates.
+            let shared = (0..3)
+                .filter(|&ax| {
+                    (a[ax] - b[ax]).abs() < 1e-12
+                        && (a[ax].abs() < 1e-9 || (a[ax] - 1.0).abs() < 1e-9)
+                })
+                .count();
+            if on_edge(a) && on_edge(b) && shared >= 2 {
+                along += a.distance(b);
+            }
+        }
+    }
+    // Each crease edge is seen once from each side.
+    assert!(
+        (along / 2.0 - 12.0).abs() < 1e-6,
+        "crease length {}",
+        along / 2.0
+    );
+}
+
+/// Open cylinder of radius 1 and height 2 (two boundary loops), outward.
+fn open_cylinder(nu: u32, nv: u32) -> Mesh {
+    let mut pos = Vec::new();
+    for j in 0..=nv {
+        for i in 0..nu {
+            let a = std::f64::consts::TAU * f64::from(i) / f64::from(nu);
+            pos.push(DVec3::new(
+                a.cos(),
+                a.sin(),
+                2.0 * f64::from(j) / f64::from(nv),
+            ));
+        }
+    }
+    let id = |i: u32, j: u32| j * nu + i % nu;
+    let mut tris = Vec::new();
+    for j in 0..nv {
+        for i in 0..nu {
+            tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    Mesh::from_triangles(pos, &tris)
+}
+
+/// Flat square sheet [−1, 1]² (a topological disc: one boundary loop with four corners),
+/// normal +Z, `n × n` squares each split along alternating diagonals.
+fn sheet(n: u32) -> Mesh {
+    let mut pos = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let f = |k: u32| 2.0 * f64::from(k) / f64::from(n) - 1.0;
+            pos.push(DVec3::new(f(i), f(j), 0.0));
+        }
+    }
+    let id = |i: u32, j: u32| j * (n + 1) + i;
+    let mut tris = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            if (i + j) % 2 == 0 {
+                tris.push([a, b, c]);
+                tris.push([a, c, d]);
+            } else {
+                tris.push([a, b, d]);
+                tris.push([b, c, d]);
+            }
+        }
+    }
+    Mesh::from_triangles(pos, &tris)
+}
+
+#[test]
+fn open_cylinder_keeps_both_rims() {
+    let m = open_cylinder(40, 20);
+    let si = stats(&m);
+    assert_eq!(si.boundary_loops, 2);
+    let (out, rep) = quad_remesh(&m, &opts(1200)).expect("remesh");
+    let s = check_sound(&m, &out, 1200, 0.10);
+    assert_eq!(s.boundary_loops, 2);
+    assert_eq!(rep.quads, rep.faces);
+    // Boundary vertices stay on the rims; the rims stay at full length (2π each, less chords).
+    let bstats = boundary_vertices(&out);
+    assert!(!bstats.is_empty());
+    for v in bstats {
+        let z = out.positions[v].z;
+        assert!(
+            z.abs() < 1e-9 || (z - 2.0).abs() < 1e-9,
+            "boundary vertex at z = {z}"
+        );
+    }
+    for p in &out.positions {
+        assert!((p.truncate().length() - 1.0).abs() < 0.01);
+    }
+}
+
+#[test]
+fn open_sheet_stays_a_disc_with_its_corners() {
+    let m = sheet(16);
+    let si = stats(&m);
+    assert_eq!((si.boundary_loops, si.euler_characteristic), (1, 1));
+    let (out, _) = quad_remesh(&m, &opts(800)).expect("remesh");
+    let s = check_sound(&m, &out, 800, 0.10);
+    assert_eq!(s.euler_characteristic, 1);
+    for p in &out.positions {
+        assert!(p.z.abs() < 1e-12 && p.x.abs().max(p.y.abs()) <= 1.0 + 1e-9);
+    }
+    // The four corners of the sheet are output vertices.
+    for c in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        let c = DVec3::new(c.0, c.1, 0.0);
+        assert!(
+            out.positions.iter().any(|p| p.distance(c) < 1e-12),
+            "corner {c} lost"
+        );
+    }
+    // Every output face faces +Z like the input.
+    for f in out.faces.iter() {
+        let (a, b, c) = (
+            out.positions[f[0] as usize],
+            out.positions[f[1] as usize],
+            out.positions[f[2] as usize],
+        );
+        assert!((b - a).cross(c - a).z > 0.0);
+    }
+}
+
+fn boundary_vertices(m: &Mesh) -> Vec<usize> {
+    let mut e: Vec<(u32, u32)> = Vec::new();
+    for f in m.faces.iter() {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            e.push((a.min(b), a.max(b)));
+        }
+    }
+    e.sort_unstable();
+    let mut out = Vec::new();
+    for (i, x) in e.iter().enumerate() {
+        let dup = (i > 0 && e[i - 1] == *x) || (i + 1 < e.len() && e[i + 1] == *x);
+        if !dup {
+            out.push(x.0 as usize);
+            out.push(x.1 as usize);
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+#[test]
+fn quad_dominant_keeps_few_triangles() {
+    let m = torus(DVec3::ZERO, 2.0, 0.7, 48, 20);
+    let o = QuadRemeshOptions {
+        pure_quad: false,
+        ..opts(1500)
+    };
+    let (out, rep) = quad_remesh(&m, &o).expect("remesh");
+    let s = check_sound(&m, &out, 1500, 0.10);
+    assert!(rep.quad_share >= 0.95, "{}", rep.quad_share);
+    assert!(s.triangles > 0 || rep.quad_share == 1.0);
+}
+
+#[test]
+fn adaptive_puts_small_quads_where_curvature_is_high() {
+    // An ellipsoid: the tips at |x| = 2 are far more curved than the flat middle.
+    let mut m = uv_sphere(DVec3::ZERO, 1.0, 64, 32);
+    for p in &mut m.positions {
+        *p = DVec3::new(2.0 * p.x, 0.6 * p.y, 0.6 * p.z);
+    }
+    let mean_edge = |out: &Mesh, tip: bool| {
+        let (mut s, mut n) = (0.0, 0);
+        for f in out.faces.iter() {
+            let a = out.positions[f[0] as usize];
+            if (a.x.abs() > 1.7) == tip && (tip || a.x.abs() < 0.5) {
+                s += a.distance(out.positions[f[1] as usize]);
+                n += 1;
+            }
+        }
+        s / f64::from(n.max(1))
+    };
+    let (uni, _) = quad_remesh(&m, &opts(2000)).expect("uniform");
+    let o = QuadRemeshOptions {
+        adaptive: 100.0,
+        ..opts(2000)
+    };
+    let (ada, _) = quad_remesh(&m, &o).expect("adaptive");
+    check_sound(&m, &ada, 2000, 0.10);
+    let r_uni = mean_edge(&uni, true) / mean_edge(&uni, false);
+    let r_ada = mean_edge(&ada, true) / mean_edge(&ada, false);
+    assert!(
+        r_ada < 0.8 * r_uni,
+        "tip/middle edge ratio {r_ada} vs uniform {r_uni}"
+    );
+}
+
+#[test]
+fn same_bytes_across_runs_and_thread_counts() {
+    let m = torus(DVec3::ZERO, 2.0, 0.5, 40, 16);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| encode_mesh(&quad_remesh(&m, &opts(1000)).expect("remesh").0))
+    };
+    let a = run(1);
+    assert_eq!(a, run(1));
+    assert_eq!(a, run(3));
+    // A different seed gives a different (still sound) mesh: the seed is really used.
+    let o = QuadRemeshOptions {
+        seed: 45,
+        ..opts(1000)
+    };
+    let (other, _) = quad_remesh(&m, &o).expect("remesh");
+    check_sound(&m, &other, 1000, 0.10);
+    assert_ne!(a, encode_mesh(&other));
+}
+
+#[test]
+fn quad_input_is_accepted() {
+    let m = montedoro_geom::synthetic::shapes::box_quads(DVec3::ZERO, DVec3::splat(2.0));
+    let (out, _) = quad_remesh(&m, &opts(300)).expect("remesh");
+    check_sound(&m, &out, 300, 0.10);
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let mut m = uv_sphere(DVec3::ZERO, 1.0, 8, 4);
+    assert!(matches!(
+        quad_remesh(&m, &opts(2)),
+        Err(QuadRemeshError::TargetTooSmall { target: 2, .. })
+    ));
+    m.positions[3].y = f64::NAN;
+    assert!(matches!(
+        quad_remesh(&m, &opts(100)),
+        Err(QuadRemeshError::Invalid(_))
+    ));
+    // Three triangles on one edge.
+    let p = vec![
+        DVec3::ZERO,
+        DVec3::X,
+        DVec3::Y,
+        DVec3::Z,
+        DVec3::new(1.0, 1.0, 1.0),
+    ];
+    let nm = Mesh::from_triangles(p, &[[0, 1, 2], [1, 0, 3], [0, 1, 4]]);
+    assert!(matches!(
+        quad_remesh(&nm, &opts(100)),
+        Err(QuadRemeshError::NonManifoldEdges { count: 1 })
+    ));
+    let flipped = Mesh::from_triangles(
+        vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)],
+        &[[0, 1, 2], [1, 2, 3]],
+    );
+    assert!(matches!(
+        quad_remesh(&flipped, &opts(100)),
+        Err(QuadRemeshError::InconsistentOrientation)
+    ));
+    assert!(matches!(
+        quad_remesh(&Mesh::default(), &opts(100)),
+        Err(QuadRemeshError::Empty)
+    ));
+}
+
+#[test]
+fn fertility_genus_four() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/statues/fertility.off");
+    if !path.exists() {
+        eprintln!("skipped: ../shared/data not present");
+        return;
+    }
+    let m = montedoro_geom::io::read_mesh(&path).expect("read");
+    let (out, rep) = quad_remesh(&m, &opts(8000)).expect("remesh");
+    let s = check_sound(&m, &out, 8000, 0.10);
+    assert_eq!(s.genus, Some(4));
+    assert_eq!(rep.quad_share, 1.0);
+    assert!(rep.valence4_share > 0.88, "{}", rep.valence4_share);
+    let again = quad_remesh(&m, &opts(8000)).expect("remesh").0;
+    assert_eq!(encode_mesh(&out), encode_mesh(&again));
+}
+
+fn noisy(mut m: Mesh, amp: f64, seed: u64) -> Mesh {
+    let mut rng = Rng::new(seed);
+    for p in &mut m.positions {
+        *p += DVec3::new(rng.normal(), rng.normal(), rng.normal()) * amp;
+    }
+    m
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+    #[test]
+    fn random_shapes_stay_sound(
+        seed in 0u64..1000,
+        torus_shape in any::<bool>(),
+        amp in 0.0f64..0.02,
+        target in 300usize..1500,
+        adaptive in 0.0f64..100.0,
+        pure in any::<bool>(),
+    ) {
+        let base = if torus_shape {
+            torus(DVec3::ZERO, 1.5, 0.6, 36, 16)
+        } else {
+            uv_sphere(DVec3::ZERO, 1.0, 24, 12)
+        };
+        let m = noisy(base, amp, seed);
+        let o = QuadRemeshOptions { target_faces: target, adaptive, pure_quad: pure, seed, ..Default::default() };
+        let (out, rep) = quad_remesh(&m, &o).expect("remesh");
+        check_sound(&m, &out, target, 0.12);
+        if pure {
+            prop_assert_eq!(rep.quad_share, 1.0);
+        } else {
+            prop_assert!(rep.quad_share >= 0.9, "{}", rep.quad_share);
+        }
+    }
+}
