@@ -3,3 +3,4 @@
 pub mod decimate;
 pub mod quadremesh;
 pub mod repair;
+mod topology;

@@ -1,0 +1,855 @@
+//! Garland–Heckbert quadric edge collapse for triangle meshes, with the link condition, normal,
+//! fold-over and quality checks, boundary and feature constraint quadrics, and a versioned
+//! min-heap (stale entries are skipped by comparing per-vertex version stamps; ties broken by
+//! vertex ids, so the same input always gives the same output).
+//!
+//! Adjacency is a vertex → face reference list in compact arrays (`u32` ids): each vertex owns a
+//! contiguous run of `refs`; a collapse appends the merged run at the end and compaction
+//! rebuilds the array when it has grown too much. Faces removed by a collapse are only marked
+//! dead, and other vertices' runs skip them.
+
+use super::{
+    BoundaryMode, DecimateMode, DecimateOptions, DecimateReport, target_faces, within_target,
+};
+use crate::topology::{edge_faces, tri_normal, tri_quality};
+use glam::{DMat3, DVec3};
+use montedoro_geom::{Faces, Mesh};
+use rayon::prelude::*;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Cosine of the fold-over angle: adjacent faces may never end up more than 150° apart.
+const FOLD_COS: f64 = -0.866_025_403_784_438_6;
+
+/// Symmetric 4×4 quadric, upper triangle: a², ab, ac, ad, b², bc, bd, c², cd, d².
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct Quadric(pub [f64; 10]);
+
+impl Quadric {
+    /// `w · (n·x + d)²`.
+    pub(crate) fn plane(n: DVec3, d: f64, w: f64) -> Self {
+        let (a, b, c) = (n.x, n.y, n.z);
+        Self([
+            w * a * a,
+            w * a * b,
+            w * a * c,
+            w * a * d,
+            w * b * b,
+            w * b * c,
+            w * b * d,
+            w * c * c,
+            w * c * d,
+            w * d * d,
+        ])
+    }
+    pub(crate) fn add(&mut self, o: &Self) {
+        for (x, y) in self.0.iter_mut().zip(o.0.iter()) {
+            *x += y;
+        }
+    }
+    pub(crate) fn sum(&self, o: &Self) -> Self {
+        let mut s = *self;
+        s.add(o);
+        s
+    }
+    /// Error at `p` (clamped at 0 against rounding).
+    pub(crate) fn eval(&self, p: DVec3) -> f64 {
+        let q = &self.0;
+        let (x, y, z) = (p.x, p.y, p.z);
+        let v = q[0] * x * x
+            + 2.0 * q[1] * x * y
+            + 2.0 * q[2] * x * z
+            + 2.0 * q[3] * x
+            + q[4] * y * y
+            + 2.0 * q[5] * y * z
+            + 2.0 * q[6] * y
+            + q[7] * z * z
+            + 2.0 * q[8] * z
+            + q[9];
+        v.max(0.0)
+    }
+    /// Minimiser of the quadric when the 3×3 system is well conditioned.
+    pub(crate) fn optimum(&self) -> Option<DVec3> {
+        let q = &self.0;
+        let m = DMat3::from_cols(
+            DVec3::new(q[0], q[1], q[2]),
+            DVec3::new(q[1], q[4], q[5]),
+            DVec3::new(q[2], q[5], q[7]),
+        );
+        let det = m.determinant();
+        let tr = (q[0] + q[4] + q[7]) / 3.0;
+        if !(det.is_finite() && tr > 0.0 && det.abs() > 1e-9 * tr * tr * tr) {
+            return None;
+        }
+        let p = m.inverse() * DVec3::new(-q[3], -q[6], -q[8]);
+        p.is_finite().then_some(p)
+    }
+}
+
+/// Min-heap entry packed in 16 bytes: `hi` = cost (as `f32` bits, monotone for costs ≥ 0) and
+/// endpoint `a`, `lo` = endpoint `b` and the collapse count when it was pushed. Ordered by
+/// (cost, a, b, time), all deterministic, so ties never depend on anything but the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Entry {
+    hi: u64,
+    lo: u64,
+}
+
+impl Entry {
+    fn new(cost: f64, a: u32, b: u32, time: u32) -> Self {
+        let c = cost as f32;
+        let c = if c.is_nan() { f32::MAX } else { c.max(0.0) };
+        Self {
+            hi: ((c.to_bits() as u64) << 32) | a as u64,
+            lo: ((b as u64) << 32) | time as u64,
+        }
+    }
+    fn a(&self) -> u32 {
+        self.hi as u32
+    }
+    fn b(&self) -> u32 {
+        (self.lo >> 32) as u32
+    }
+    fn time(&self) -> u32 {
+        self.lo as u32
+    }
+}
+
+const ALIVE: u8 = 1;
+const BOUNDARY: u8 = 2;
+const FROZEN: u8 = 4;
+
+enum Reject {
+    Topology,
+    Normal,
+    Quality,
+    Locked,
+}
+
+struct State {
+    pos: Vec<DVec3>,
+    centre: DVec3,
+    tris: Vec<[u32; 3]>,
+    face_alive: Vec<bool>,
+    vstart: Vec<u32>,
+    vcount: Vec<u32>,
+    refs: Vec<u32>,
+    quad: Vec<Quadric>,
+    /// Collapse count when each vertex last changed; entries older than that are stale.
+    changed: Vec<u32>,
+    /// Collapses so far.
+    time: u32,
+    flags: Vec<u8>,
+    mark: Vec<u32>,
+    stamp: u32,
+    locked_boundary: bool,
+    cos_normal: f64,
+    min_quality: f64,
+    normals: Option<Vec<DVec3>>,
+    colors: Option<Vec<[u8; 3]>>,
+    // scratch
+    fs: Vec<u32>,
+    fr: Vec<u32>,
+    fan: Vec<(u32, u32, u32, DVec3)>,
+}
+
+impl State {
+    fn faces_of(&self, v: u32) -> &[u32] {
+        let s = self.vstart[v as usize] as usize;
+        &self.refs[s..s + self.vcount[v as usize] as usize]
+    }
+
+    fn is(&self, v: u32, flag: u8) -> bool {
+        self.flags[v as usize] & flag != 0
+    }
+
+    /// Collapse position and cost of edge `(a, b)`, `None` when it may not collapse.
+    fn cost(&self, a: u32, b: u32) -> Option<(f64, DVec3)> {
+        if self.is(a, FROZEN) || self.is(b, FROZEN) {
+            return None;
+        }
+        let (ba, bb) = (self.is(a, BOUNDARY), self.is(b, BOUNDARY));
+        let q = self.quad[a as usize].sum(&self.quad[b as usize]);
+        let (pa, pb) = (
+            self.pos[a as usize] - self.centre,
+            self.pos[b as usize] - self.centre,
+        );
+        if self.locked_boundary && (ba || bb) {
+            if ba && bb {
+                return None;
+            }
+            let p = if ba { pa } else { pb };
+            return Some((q.eval(p), p + self.centre));
+        }
+        let mid = 0.5 * (pa + pb);
+        let len = (pb - pa).length();
+        if let Some(p) = q.optimum()
+            && (p - mid).length() <= len
+        {
+            return Some((q.eval(p), p + self.centre));
+        }
+        // Best point on the segment: a parabola through the errors at both ends and the middle.
+        let (f0, fm, f1) = (q.eval(pa), q.eval(mid), q.eval(pb));
+        let c1 = -3.0 * f0 + 4.0 * fm - f1;
+        let c2 = 2.0 * f0 - 4.0 * fm + 2.0 * f1;
+        let t = if c2 > 0.0 {
+            (-c1 / (2.0 * c2)).clamp(0.0, 1.0)
+        } else if f0 <= f1 {
+            0.0
+        } else {
+            1.0
+        };
+        let p = pa + t * (pb - pa);
+        let mut best = (q.eval(p), p);
+        for cand in [(f0, pa), (fm, mid), (f1, pb)] {
+            if cand.0 < best.0 {
+                best = cand;
+            }
+        }
+        Some((best.0, best.1 + self.centre))
+    }
+
+    fn entry(&self, a: u32, b: u32) -> Option<Reverse<Entry>> {
+        let (a, b) = if a < b { (a, b) } else { (b, a) };
+        self.cost(a, b)
+            .map(|(cost, _)| Reverse(Entry::new(cost, a, b, self.time)))
+    }
+
+    /// Alive faces of `v` into `out`.
+    fn gather(&self, v: u32, out: &mut Vec<u32>) {
+        out.clear();
+        out.extend(
+            self.faces_of(v)
+                .iter()
+                .copied()
+                .filter(|&f| self.face_alive[f as usize]),
+        );
+    }
+
+    fn alive_face_count(&self, v: u32) -> usize {
+        self.faces_of(v)
+            .iter()
+            .filter(|&&f| self.face_alive[f as usize])
+            .count()
+    }
+
+    /// Checks the collapse of `r` into `s` at `p`; on success leaves the faces of `s` in `fs`
+    /// and of `r` in `fr`.
+    fn check(&mut self, s: u32, r: u32, p: DVec3) -> Result<(), Reject> {
+        let mut fs = std::mem::take(&mut self.fs);
+        let mut fr = std::mem::take(&mut self.fr);
+        self.gather(s, &mut fs);
+        self.gather(r, &mut fr);
+        let res = self.check_with(s, r, p, &fs, &fr);
+        self.fs = fs;
+        self.fr = fr;
+        res
+    }
+
+    fn check_with(
+        &mut self,
+        s: u32,
+        r: u32,
+        p: DVec3,
+        fs: &[u32],
+        fr: &[u32],
+    ) -> Result<(), Reject> {
+        let shared: Vec<u32> = fr
+            .iter()
+            .copied()
+            .filter(|&f| self.tris[f as usize].contains(&s))
+            .collect();
+        if shared.is_empty() || shared.len() > 2 {
+            return Err(Reject::Topology);
+        }
+        if shared.len() == 2 && self.is(s, BOUNDARY) && self.is(r, BOUNDARY) {
+            return Err(Reject::Topology);
+        }
+        if self.locked_boundary && shared.len() == 1 {
+            return Err(Reject::Locked);
+        }
+        // Link condition: the common neighbours of s and r are exactly the opposite vertices.
+        self.stamp = self.stamp.wrapping_add(2);
+        if self.stamp < 2 {
+            self.mark.iter_mut().for_each(|m| *m = 0);
+            self.stamp = 2;
+        }
+        let (st, st2) = (self.stamp, self.stamp + 1);
+        for &f in fs {
+            for &v in &self.tris[f as usize] {
+                if v != s {
+                    self.mark[v as usize] = st;
+                }
+            }
+        }
+        let mut common = 0;
+        for &f in fr {
+            for &v in &self.tris[f as usize] {
+                if v != r && v != s && self.mark[v as usize] == st {
+                    self.mark[v as usize] = st2;
+                    common += 1;
+                }
+            }
+        }
+        if common != shared.len() {
+            return Err(Reject::Topology);
+        }
+        for &f in &shared {
+            let t = self.tris[f as usize];
+            let c = t.iter().copied().find(|&v| v != s && v != r).unwrap_or(s);
+            let n = self.alive_face_count(c);
+            let boundary = self.is(c, BOUNDARY);
+            if (!boundary && n <= 3) || (boundary && n <= 1) {
+                return Err(Reject::Topology);
+            }
+        }
+        // Geometry of the faces that stay, rotated so the moved corner comes first.
+        let mut fan = std::mem::take(&mut self.fan);
+        fan.clear();
+        let res = (|| {
+            for &f in fs.iter().chain(fr.iter()) {
+                if shared.contains(&f) {
+                    continue;
+                }
+                let t = self.tris[f as usize];
+                let k = t.iter().position(|&v| v == s || v == r).unwrap_or(0);
+                let (x, y) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+                let (px, py) = (self.pos[x as usize], self.pos[y as usize]);
+                let old = self.pos[t[k] as usize];
+                let n0 = tri_normal(old, px, py);
+                let n1 = tri_normal(p, px, py);
+                let (l0, l1) = (n0.length(), n1.length());
+                if l1 <= 1e-300 || l1.is_nan() || n0.dot(n1) < self.cos_normal * l0 * l1 {
+                    return Err(Reject::Normal);
+                }
+                let q1 = tri_quality(p, px, py);
+                if q1 < self.min_quality && q1 < tri_quality(old, px, py) {
+                    return Err(Reject::Quality);
+                }
+                fan.push((f, x, y, n1 / l1));
+            }
+            // Adjacent faces of the new fan.
+            for i in 0..fan.len() {
+                let (_, _, yi, ni) = fan[i];
+                for (j, &(_, xj, _, nj)) in fan.iter().enumerate() {
+                    if i != j && xj == yi && ni.dot(nj) < FOLD_COS {
+                        return Err(Reject::Normal);
+                    }
+                }
+            }
+            // Faces across the outer edges of the fan.
+            for &(f, x, y, n) in fan.iter() {
+                for &g in self.faces_of(x) {
+                    if g == f || !self.face_alive[g as usize] {
+                        continue;
+                    }
+                    let t = self.tris[g as usize];
+                    if t.contains(&y) && !t.contains(&s) && !t.contains(&r) {
+                        let m = tri_normal(
+                            self.pos[t[0] as usize],
+                            self.pos[t[1] as usize],
+                            self.pos[t[2] as usize],
+                        )
+                        .normalize_or_zero();
+                        if n.dot(m) < FOLD_COS {
+                            return Err(Reject::Normal);
+                        }
+                    }
+                }
+            }
+            Ok(())
+        })();
+        self.fan = fan;
+        res
+    }
+
+    /// Performs the checked collapse of `r` into `s` at `p`; returns the number of faces removed.
+    fn collapse(&mut self, s: u32, r: u32, p: DVec3) -> usize {
+        let fs = std::mem::take(&mut self.fs);
+        let fr = std::mem::take(&mut self.fr);
+        let mut removed = 0;
+        let new_start = self.refs.len() as u32;
+        for &f in &fr {
+            let t = &mut self.tris[f as usize];
+            if t.contains(&s) {
+                self.face_alive[f as usize] = false;
+                removed += 1;
+            } else {
+                for v in t.iter_mut() {
+                    if *v == r {
+                        *v = s;
+                    }
+                }
+            }
+        }
+        for &f in fs.iter().chain(fr.iter()) {
+            if self.face_alive[f as usize] {
+                self.refs.push(f);
+            }
+        }
+        self.vstart[s as usize] = new_start;
+        self.vcount[s as usize] = self.refs.len() as u32 - new_start;
+        self.vcount[r as usize] = 0;
+        // Attributes along the edge.
+        let (ps, pr) = (self.pos[s as usize], self.pos[r as usize]);
+        let d = pr - ps;
+        let t = if d.length_squared() > 0.0 {
+            ((p - ps).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        if let Some(n) = self.normals.as_mut() {
+            let v = n[s as usize].lerp(n[r as usize], t);
+            n[s as usize] = v.try_normalize().unwrap_or(n[s as usize]);
+        }
+        if let Some(c) = self.colors.as_mut() {
+            let (a, b) = (c[s as usize], c[r as usize]);
+            c[s as usize] = std::array::from_fn(|k| {
+                (a[k] as f64 + t * (b[k] as f64 - a[k] as f64)).round() as u8
+            });
+        }
+        self.pos[s as usize] = p;
+        let qr = self.quad[r as usize];
+        self.quad[s as usize].add(&qr);
+        let fl = self.flags[r as usize] & BOUNDARY;
+        self.flags[s as usize] |= fl;
+        self.flags[r as usize] &= !ALIVE;
+        self.time += 1;
+        self.changed[s as usize] = self.time;
+        self.changed[r as usize] = self.time;
+        self.fs = fs;
+        self.fr = fr;
+        removed
+    }
+
+    /// New heap entries for every edge at `s`.
+    fn push_edges(&mut self, s: u32, heap: &mut BinaryHeap<Reverse<Entry>>) {
+        self.stamp = self.stamp.wrapping_add(2);
+        if self.stamp < 2 {
+            self.mark.iter_mut().for_each(|m| *m = 0);
+            self.stamp = 2;
+        }
+        let st = self.stamp;
+        let start = self.vstart[s as usize] as usize;
+        let end = start + self.vcount[s as usize] as usize;
+        for i in start..end {
+            let f = self.refs[i];
+            for &v in &self.tris[f as usize] {
+                if v != s && self.mark[v as usize] != st {
+                    self.mark[v as usize] = st;
+                    if let Some(e) = self.entry(s, v) {
+                        heap.push(e);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Rebuilds the reference lists from the alive faces.
+    fn compact(&mut self) {
+        let n = self.pos.len();
+        self.vcount.iter_mut().for_each(|c| *c = 0);
+        for (f, t) in self.tris.iter().enumerate() {
+            if self.face_alive[f] {
+                for &v in t {
+                    self.vcount[v as usize] += 1;
+                }
+            }
+        }
+        let mut acc = 0u32;
+        for v in 0..n {
+            self.vstart[v] = acc;
+            acc += self.vcount[v];
+        }
+        self.refs.clear();
+        self.refs.resize(acc as usize, 0);
+        let mut fill = self.vstart.clone();
+        for (f, t) in self.tris.iter().enumerate() {
+            if self.face_alive[f] {
+                for &v in t {
+                    self.refs[fill[v as usize] as usize] = f as u32;
+                    fill[v as usize] += 1;
+                }
+            }
+        }
+    }
+
+    fn all_entries(&self) -> Vec<Reverse<Entry>> {
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for (f, t) in self.tris.iter().enumerate() {
+            if self.face_alive[f] {
+                for k in 0..3 {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    if a != b {
+                        edges.push((a.min(b), a.max(b)));
+                    }
+                }
+            }
+        }
+        edges.par_sort_unstable();
+        edges.dedup();
+        edges
+            .par_iter()
+            .filter_map(|&(a, b)| self.entry(a, b))
+            .collect()
+    }
+}
+
+/// Single fan test: the faces of `v` are connected through edges at `v`.
+fn single_fan(
+    v: u32,
+    faces: &[u32],
+    tris: &[[u32; 3]],
+    seen: &mut Vec<bool>,
+    stack: &mut Vec<usize>,
+) -> bool {
+    if faces.len() <= 1 {
+        return true;
+    }
+    seen.clear();
+    seen.resize(faces.len(), false);
+    stack.clear();
+    stack.push(0);
+    seen[0] = true;
+    let mut count = 1;
+    while let Some(i) = stack.pop() {
+        let ti = tris[faces[i] as usize];
+        for (j, &fj) in faces.iter().enumerate() {
+            if seen[j] {
+                continue;
+            }
+            let tj = tris[fj as usize];
+            let shares = ti.iter().any(|&x| x != v && tj.contains(&x));
+            if shares {
+                seen[j] = true;
+                count += 1;
+                stack.push(j);
+            }
+        }
+    }
+    count == faces.len()
+}
+
+/// Quadric edge collapse of a triangle mesh already in canonical order.
+pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, DecimateReport) {
+    let nv = mesh.positions.len();
+    let tris: Vec<[u32; 3]> = mesh.faces.iter().map(|f| [f[0], f[1], f[2]]).collect();
+    let nf = tris.len();
+    let target = target_faces(opts.target, nf);
+    let bbox = mesh.bbox();
+    let centre = if bbox.is_empty() {
+        DVec3::ZERO
+    } else {
+        bbox.center()
+    };
+
+    // Vertex → face references.
+    let mut vcount = vec![0u32; nv];
+    for t in &tris {
+        for &v in t {
+            vcount[v as usize] += 1;
+        }
+    }
+    let mut vstart = vec![0u32; nv];
+    let mut acc = 0u32;
+    for v in 0..nv {
+        vstart[v] = acc;
+        acc += vcount[v];
+    }
+    let mut refs = vec![0u32; acc as usize];
+    {
+        let mut fill = vstart.clone();
+        for (f, t) in tris.iter().enumerate() {
+            for &v in t {
+                refs[fill[v as usize] as usize] = f as u32;
+                fill[v as usize] += 1;
+            }
+        }
+    }
+    let mut flags = vec![ALIVE; nv];
+    // Faces with a repeated corner freeze their vertices.
+    for t in &tris {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            for &v in t {
+                flags[v as usize] |= FROZEN;
+            }
+        }
+    }
+
+    // Plane quadrics, area weighted, in coordinates centred on the bounding box.
+    let mut quad = vec![Quadric::default(); nv];
+    let unit_normals: Vec<DVec3> = tris
+        .par_iter()
+        .map(|t| {
+            tri_normal(
+                mesh.positions[t[0] as usize],
+                mesh.positions[t[1] as usize],
+                mesh.positions[t[2] as usize],
+            )
+        })
+        .collect();
+    for (f, t) in tris.iter().enumerate() {
+        let n2 = unit_normals[f];
+        let l = n2.length();
+        if l.is_nan() || l <= 0.0 {
+            continue;
+        }
+        let n = n2 / l;
+        let d = -n.dot(mesh.positions[t[0] as usize] - centre);
+        let q = Quadric::plane(n, d, if opts.area_weighted { 0.5 * l } else { 1.0 });
+        for &v in t {
+            quad[v as usize].add(&q);
+        }
+    }
+    // Edges: boundary and feature constraints, non-manifold and inconsistent edges freeze.
+    let edges = edge_faces(&mesh.faces);
+    let boundary_w = match opts.boundary {
+        BoundaryMode::Weighted(w) => w.max(0.0),
+        BoundaryMode::Locked => 0.0,
+    };
+    let feature_cos = opts.feature_angle.map(|a| a.to_radians().cos());
+    let forward = |f: u32, a: u32, b: u32| {
+        let t = tris[f as usize];
+        (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b)
+    };
+    let constraint = |quad: &mut Vec<Quadric>, a: u32, b: u32, f: u32, w: f64| {
+        let (pa, pb) = (
+            mesh.positions[a as usize] - centre,
+            mesh.positions[b as usize] - centre,
+        );
+        let e = pb - pa;
+        let n = unit_normals[f as usize].normalize_or_zero();
+        let m = e.cross(n).normalize_or_zero();
+        if m != DVec3::ZERO && w > 0.0 {
+            let scale = if opts.area_weighted {
+                e.length_squared()
+            } else {
+                1.0
+            };
+            let q = Quadric::plane(m, -m.dot(pa), w * scale);
+            quad[a as usize].add(&q);
+            quad[b as usize].add(&q);
+        }
+    };
+    let mut s = 0;
+    while s < edges.len() {
+        let mut e = s + 1;
+        while e < edges.len() && edges[e].0 == edges[s].0 && edges[e].1 == edges[s].1 {
+            e += 1;
+        }
+        let (a, b) = (edges[s].0, edges[s].1);
+        match e - s {
+            1 => {
+                flags[a as usize] |= BOUNDARY;
+                flags[b as usize] |= BOUNDARY;
+                constraint(&mut quad, a, b, edges[s].2, boundary_w);
+            }
+            2 => {
+                let (f, g) = (edges[s].2, edges[s + 1].2);
+                if f == g || forward(f, a, b) == forward(g, a, b) {
+                    flags[a as usize] |= FROZEN;
+                    flags[b as usize] |= FROZEN;
+                } else if let Some(c) = feature_cos {
+                    let (nf_, ng) = (
+                        unit_normals[f as usize].normalize_or_zero(),
+                        unit_normals[g as usize].normalize_or_zero(),
+                    );
+                    if nf_.dot(ng) < c {
+                        constraint(&mut quad, a, b, f, opts.feature_weight);
+                        constraint(&mut quad, a, b, g, opts.feature_weight);
+                    }
+                }
+            }
+            _ => {
+                flags[a as usize] |= FROZEN;
+                flags[b as usize] |= FROZEN;
+            }
+        }
+        s = e;
+    }
+    drop(unit_normals);
+    // Vertices whose faces form more than one fan freeze.
+    let multi_fan: Vec<u32> = (0..nv as u32)
+        .into_par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(seen, stack), v| {
+                let s = vstart[v as usize] as usize;
+                let faces = &refs[s..s + vcount[v as usize] as usize];
+                (!single_fan(v, faces, &tris, seen, stack)).then_some(v)
+            },
+        )
+        .flatten()
+        .collect();
+    for v in multi_fan {
+        flags[v as usize] |= FROZEN;
+    }
+    let frozen_vertices = flags.iter().filter(|&&f| f & FROZEN != 0).count();
+
+    let initial_refs = refs.len();
+    let mut st = State {
+        pos: mesh.positions.clone(),
+        centre,
+        tris,
+        face_alive: vec![true; nf],
+        vstart,
+        vcount,
+        refs,
+        quad,
+        changed: vec![0; nv],
+        time: 0,
+        flags,
+        mark: vec![0; nv],
+        stamp: 2,
+        locked_boundary: opts.boundary == BoundaryMode::Locked,
+        cos_normal: opts.max_normal_angle.clamp(0.0, 180.0).to_radians().cos(),
+        min_quality: opts.min_quality.max(0.0),
+        normals: if opts.preserve_attributes {
+            mesh.normals.clone()
+        } else {
+            None
+        },
+        colors: if opts.preserve_attributes {
+            mesh.colors.clone()
+        } else {
+            None
+        },
+        fs: Vec::new(),
+        fr: Vec::new(),
+        fan: Vec::new(),
+    };
+    drop(edges);
+
+    let mut report = DecimateReport {
+        mode: DecimateMode::Triangles,
+        input_faces: nf,
+        target_faces: target,
+        output_faces: nf,
+        target_met: true,
+        collapses: 0,
+        rejected_topology: 0,
+        rejected_normal: 0,
+        rejected_quality: 0,
+        rejected_locked: 0,
+        frozen_vertices,
+        max_error: 0.0,
+        working_bytes: 0,
+    };
+    let mut alive_faces = nf;
+    let mut peak_heap = 0usize;
+    let mut pass = 0;
+    while alive_faces > target {
+        let mut heap = BinaryHeap::from(st.all_entries());
+        peak_heap = peak_heap.max(heap.len());
+        let before = report.collapses;
+        while alive_faces > target {
+            let Some(Reverse(e)) = heap.pop() else { break };
+            let (a, b, t) = (e.a(), e.b(), e.time());
+            if st.changed[a as usize] > t
+                || st.changed[b as usize] > t
+                || !st.is(a, ALIVE)
+                || !st.is(b, ALIVE)
+            {
+                continue;
+            }
+            let Some((cost, p)) = st.cost(a, b) else {
+                report.rejected_locked += 1;
+                continue;
+            };
+            // The survivor is the endpoint that must not move (locked boundary), else `a`.
+            let (s, r) = if st.locked_boundary && st.is(b, BOUNDARY) {
+                (b, a)
+            } else {
+                (a, b)
+            };
+            match st.check(s, r, p) {
+                Ok(()) => {
+                    alive_faces -= st.collapse(s, r, p);
+                    report.collapses += 1;
+                    report.max_error = report.max_error.max(cost);
+                    st.push_edges(s, &mut heap);
+                    peak_heap = peak_heap.max(heap.len());
+                    if st.refs.len() > 3 * initial_refs + 1024 {
+                        st.compact();
+                    }
+                }
+                Err(Reject::Topology) => report.rejected_topology += 1,
+                Err(Reject::Normal) => report.rejected_normal += 1,
+                Err(Reject::Quality) => report.rejected_quality += 1,
+                Err(Reject::Locked) => report.rejected_locked += 1,
+            }
+        }
+        pass += 1;
+        if report.collapses == before || pass >= 4 {
+            break;
+        }
+    }
+    report.working_bytes = st.pos.capacity() * 24
+        + st.tris.capacity() * 12
+        + st.face_alive.capacity()
+        + (st.vstart.capacity() + st.vcount.capacity() + st.refs.capacity()) * 4
+        + st.quad.capacity() * 80
+        + (st.changed.capacity() + st.mark.capacity()) * 4
+        + st.flags.capacity()
+        + peak_heap * std::mem::size_of::<Entry>();
+
+    // Output: referenced vertices in canonical order, alive faces in order.
+    let mut new_of = vec![u32::MAX; nv];
+    for (f, t) in st.tris.iter().enumerate() {
+        if st.face_alive[f] {
+            for &v in t {
+                new_of[v as usize] = 0;
+            }
+        }
+    }
+    let mut next = 0u32;
+    let mut kept: Vec<usize> = Vec::new();
+    for (v, n) in new_of.iter_mut().enumerate() {
+        if *n == 0 {
+            *n = next;
+            next += 1;
+            kept.push(v);
+        }
+    }
+    let mut faces = Faces::with_capacity(alive_faces, 3);
+    let mut groups = mesh
+        .face_groups
+        .as_ref()
+        .map(|_| Vec::with_capacity(alive_faces));
+    for (f, t) in st.tris.iter().enumerate() {
+        if st.face_alive[f] {
+            faces.push(&t.map(|v| new_of[v as usize]));
+            if let (Some(g), Some(src)) = (groups.as_mut(), mesh.face_groups.as_ref()) {
+                g.push(src[f]);
+            }
+        }
+    }
+    let out = Mesh {
+        origin: mesh.origin,
+        positions: kept.iter().map(|&v| st.pos[v]).collect(),
+        faces,
+        normals: if opts.preserve_attributes {
+            st.normals
+                .as_ref()
+                .map(|n| kept.iter().map(|&v| n[v]).collect())
+        } else {
+            mesh.normals
+                .as_ref()
+                .map(|n| kept.iter().map(|&v| n[v]).collect())
+        },
+        colors: if opts.preserve_attributes {
+            st.colors
+                .as_ref()
+                .map(|c| kept.iter().map(|&v| c[v]).collect())
+        } else {
+            mesh.colors
+                .as_ref()
+                .map(|c| kept.iter().map(|&v| c[v]).collect())
+        },
+        face_groups: groups,
+        group_names: mesh.group_names.clone(),
+    };
+    report.output_faces = out.face_count();
+    report.target_met = within_target(report.output_faces, target);
+    (out, report)
+}

@@ -1,0 +1,175 @@
+//! Shared mesh plumbing for decimation and repair: canonical vertex/face order, undirected edge
+//! tables, triangle geometry helpers and the fold-over count used by tests and reports.
+
+use glam::DVec3;
+use montedoro_geom::{Faces, Mesh};
+use rayon::prelude::*;
+
+/// Total order on positions: x, then y, then z (IEEE total order, `-0.0` equal to `0.0`).
+fn cmp_pos(a: DVec3, b: DVec3) -> std::cmp::Ordering {
+    let k = |x: f64| if x == 0.0 { 0.0 } else { x };
+    k(a.x)
+        .total_cmp(&k(b.x))
+        .then(k(a.y).total_cmp(&k(b.y)))
+        .then(k(a.z).total_cmp(&k(b.z)))
+}
+
+/// A mesh brought to canonical order, with the maps back to the input.
+pub(crate) struct Canonical {
+    /// The reordered mesh (attributes reordered alongside).
+    pub mesh: Mesh,
+}
+
+/// Reorders `mesh` so the result does not depend on the input's vertex or face order:
+/// vertices sorted by position (ties — exactly coincident vertices — by input index), each
+/// face rotated to start at its smallest vertex index (orientation kept), faces sorted by
+/// their rotated index tuples (ties by input index). Unreferenced vertices are dropped.
+pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
+    let n = mesh.positions.len();
+    let mut referenced = vec![false; n];
+    for &v in mesh.faces.indices() {
+        if let Some(r) = referenced.get_mut(v as usize) {
+            *r = true;
+        }
+    }
+    let mut order: Vec<u32> = (0..n as u32).filter(|&v| referenced[v as usize]).collect();
+    order.par_sort_by(|&a, &b| {
+        cmp_pos(mesh.positions[a as usize], mesh.positions[b as usize]).then(a.cmp(&b))
+    });
+    let mut new_of = vec![u32::MAX; n];
+    for (i, &o) in order.iter().enumerate() {
+        new_of[o as usize] = i as u32;
+    }
+    let positions: Vec<DVec3> = order.iter().map(|&o| mesh.positions[o as usize]).collect();
+    let normals = mesh
+        .normals
+        .as_ref()
+        .map(|v| order.iter().map(|&o| v[o as usize]).collect());
+    let colors = mesh
+        .colors
+        .as_ref()
+        .map(|v| order.iter().map(|&o| v[o as usize]).collect());
+    // Faces: remap, rotate to min first, sort (flat arrays; no per-face allocation).
+    let offsets = mesh.faces.offsets();
+    let mut flat: Vec<u32> = Vec::with_capacity(mesh.faces.indices().len());
+    for f in mesh.faces.iter() {
+        let k = (0..f.len())
+            .min_by_key(|&i| new_of[f[i] as usize])
+            .unwrap_or(0);
+        flat.extend(
+            f[k..]
+                .iter()
+                .chain(f[..k].iter())
+                .map(|&v| new_of[v as usize]),
+        );
+    }
+    let face = |i: u32| &flat[offsets[i as usize] as usize..offsets[i as usize + 1] as usize];
+    let mut forder: Vec<u32> = (0..mesh.faces.len() as u32).collect();
+    forder.par_sort_by(|&a, &b| face(a).cmp(face(b)).then(a.cmp(&b)));
+    let mut faces = Faces::with_capacity(forder.len(), 3);
+    for &fi in &forder {
+        faces.push(face(fi));
+    }
+    let face_groups = mesh
+        .face_groups
+        .as_ref()
+        .map(|g| forder.iter().map(|&fi| g[fi as usize]).collect());
+    Canonical {
+        mesh: Mesh {
+            origin: mesh.origin,
+            positions,
+            faces,
+            normals,
+            colors,
+            face_groups,
+            group_names: mesh.group_names.clone(),
+        },
+    }
+}
+
+/// Unnormalised normal (twice the area vector) of a triangle.
+#[inline]
+pub(crate) fn tri_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    (b - a).cross(c - a)
+}
+
+/// Shape quality of a triangle in `[0, 1]`: `4√3·area / Σ edge²` (1 for equilateral, 0 for
+/// degenerate).
+#[inline]
+pub(crate) fn tri_quality(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let l = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
+    if l <= 0.0 {
+        return 0.0;
+    }
+    2.0 * 3f64.sqrt() * tri_normal(a, b, c).length() / l
+}
+
+/// Sorted list of undirected edges `(lo, hi, face)` of all faces (consecutive vertices;
+/// self-edges skipped).
+pub(crate) fn edge_faces(faces: &Faces) -> Vec<(u32, u32, u32)> {
+    let mut e: Vec<(u32, u32, u32)> = Vec::with_capacity(faces.indices().len());
+    for (fi, f) in faces.iter().enumerate() {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            if a != b {
+                e.push((a.min(b), a.max(b), fi as u32));
+            }
+        }
+    }
+    e.par_sort_unstable();
+    e
+}
+
+/// Number of fold-overs: edges shared by exactly two triangles whose unit normals are more
+/// than `angle_deg` apart (150° is the conventional fold threshold). Polygons are fan
+/// triangulated; only edges between different faces count.
+pub fn count_foldovers(mesh: &Mesh, angle_deg: f64) -> usize {
+    let cos = angle_deg.to_radians().cos();
+    let normal = |fi: u32| -> DVec3 {
+        let f = mesh.faces.face(fi as usize);
+        let mut n = DVec3::ZERO;
+        for k in 1..f.len() - 1 {
+            n += tri_normal(
+                mesh.positions[f[0] as usize],
+                mesh.positions[f[k] as usize],
+                mesh.positions[f[k + 1] as usize],
+            );
+        }
+        n.normalize_or_zero()
+    };
+    let e = edge_faces(&mesh.faces);
+    let mut count = 0;
+    let mut s = 0;
+    while s < e.len() {
+        let mut t = s + 1;
+        while t < e.len() && e[t].0 == e[s].0 && e[t].1 == e[s].1 {
+            t += 1;
+        }
+        if t - s == 2 && e[s].2 != e[s + 1].2 {
+            let (n0, n1) = (normal(e[s].2), normal(e[s + 1].2));
+            if n0 != DVec3::ZERO && n1 != DVec3::ZERO && n0.dot(n1) < cos {
+                count += 1;
+            }
+        }
+        s = t;
+    }
+    count
+}
+
+/// Number of boundary edges (edges used by exactly one face).
+pub fn count_boundary_edges(mesh: &Mesh) -> usize {
+    let e = edge_faces(&mesh.faces);
+    let mut count = 0;
+    let mut s = 0;
+    while s < e.len() {
+        let mut t = s + 1;
+        while t < e.len() && e[t].0 == e[s].0 && e[t].1 == e[s].1 {
+            t += 1;
+        }
+        if t - s == 1 {
+            count += 1;
+        }
+        s = t;
+    }
+    count
+}
