@@ -12,7 +12,8 @@ pub struct FnNode {
 }
 
 impl FnNode {
-    /// Wraps a spec and its evaluation function.
+    /// Wraps a spec and its evaluation function as a shareable node type.
+    #[allow(clippy::new_ret_no_self)] // node types are always used behind `Arc<dyn NodeType>`
     pub fn new(
         spec: NodeSpec,
         f: fn(&mut EvalContext<'_>, &Inputs, &Params) -> Result<Outputs, NodeError>,

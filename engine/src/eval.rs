@@ -191,10 +191,11 @@ impl Engine {
         };
         let md = std::fs::metadata(path).map_err(err)?;
         let (size, mtime) = (md.len(), md.modified().unwrap_or(SystemTime::UNIX_EPOCH));
-        if let Some((s, m, h)) = lock(&self.file_memo).get(path) {
-            if *s == size && *m == mtime {
-                return Ok(*h);
-            }
+        if let Some((s, m, h)) = lock(&self.file_memo).get(path)
+            && *s == size
+            && *m == mtime
+        {
+            return Ok(*h);
         }
         if let Some(h) = self
             .store
@@ -224,9 +225,7 @@ impl Engine {
         let m = store.manifest(key)?;
         let mut outputs = Vec::with_capacity(m.outputs.len());
         for o in &m.outputs {
-            let Some(codec) = self.registry.codecs_by_name(&o.data_type) else {
-                return None;
-            };
+            let codec = self.registry.codecs_by_name(&o.data_type)?;
             let bytes = match store.object(&o.hash) {
                 Ok(Some(b)) => b,
                 Ok(None) => return None,
@@ -285,11 +284,11 @@ impl Engine {
             return;
         }
         for (_, h, v) in &e.outputs {
-            if !store.has_object(h) {
-                if let Err(err) = store.put_object(h, &v.encode()) {
-                    warnings.push(format!("could not write the disk cache: {err}"));
-                    return;
-                }
+            if !store.has_object(h)
+                && let Err(err) = store.put_object(h, &v.encode())
+            {
+                warnings.push(format!("could not write the disk cache: {err}"));
+                return;
             }
         }
         let m = Manifest {
@@ -472,13 +471,13 @@ impl<'a> RunCtx<'a> {
         let key = Hash(*kh.finalize().as_bytes());
         let output_names: Vec<&str> = spec.outputs.iter().map(|o| o.name).collect();
 
-        if spec.caching == Caching::Pure {
-            if let Some((e, from)) = self.engine.lookup(&key, &mut warnings) {
-                lock(self.used).insert(key);
-                let mut r = self.success(i, key, e, Status::Cached, warnings, t0);
-                r.report.cache = Some(from);
-                return r;
-            }
+        if spec.caching == Caching::Pure
+            && let Some((e, from)) = self.engine.lookup(&key, &mut warnings)
+        {
+            lock(self.used).insert(key);
+            let mut r = self.success(i, key, e, Status::Cached, warnings, t0);
+            r.report.cache = Some(from);
+            return r;
         }
         if let Some(o) = &self.opts.observer {
             o.started(&node.id);

@@ -237,7 +237,7 @@ fn decode_number(b: &[u8]) -> Result<ValueRef, String> {
 }
 
 fn decode_number_list(b: &[u8]) -> Result<ValueRef, String> {
-    if b.len() % 8 != 0 {
+    if !b.len().is_multiple_of(8) {
         return Err("a number list is a multiple of 8 bytes".into());
     }
     let v = b

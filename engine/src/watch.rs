@@ -127,65 +127,64 @@ pub fn watch(
             return Ok(());
         }
         // Start a run when one is pending and none is in flight.
-        if running.is_none() {
-            if let Some(changed) = pending.take() {
-                let mut files = BTreeSet::from([graph_path.clone()]);
-                match load_file(&graph_path, engine.registry(), &opts.overrides) {
-                    Err(e) => on_event(WatchEvent::ReadFailed {
-                        message: format!("{}: {e}", graph_path.display()),
-                    }),
-                    Ok(loaded) => {
-                        if loaded.has_errors() || loaded.graph.is_none() {
-                            on_event(WatchEvent::LoadFailed {
-                                rendered: loaded.render(opts.color),
-                            });
-                            // Keep watching what the last good graph read, plus the graph file.
-                            files.extend(watched_files.iter().cloned());
-                        } else if let Some(graph) = loaded.graph {
-                            files.extend(graph.input_files().iter().map(|p| absolute(p)));
-                            ignored = graph.output_files().iter().map(|p| absolute(p)).collect();
-                            run_no += 1;
-                            on_event(WatchEvent::RunStarted {
-                                n: run_no,
-                                changed: &changed,
-                            });
-                            let cancel = Arc::new(AtomicBool::new(false));
-                            running = Some((run_no, cancel.clone()));
-                            let (engine, tx, n, jobs) =
-                                (engine.clone(), tx.clone(), run_no, opts.jobs);
-                            let name = graph_path.display().to_string();
-                            std::thread::spawn(move || {
-                                let ro = RunOptions {
-                                    jobs,
-                                    cancel,
-                                    observer: None,
-                                    graph_name: name,
-                                };
-                                if let Ok((report, _)) = engine.run(&graph, &ro) {
-                                    let _ = tx.send(Msg::Done(n, report));
-                                }
-                            });
-                        }
-                    }
-                }
-                // (Re)watch the parent directories of every file of interest.
-                let dirs: BTreeSet<PathBuf> = files
-                    .iter()
-                    .filter_map(|f| f.parent().map(Path::to_path_buf))
-                    .collect();
-                for d in dirs.difference(&watched_dirs) {
-                    if let Err(e) = debouncer.watch(d, RecursiveMode::NonRecursive) {
-                        on_event(WatchEvent::WatchError {
-                            message: format!("{}: {e}", d.display()),
+        if running.is_none()
+            && let Some(changed) = pending.take()
+        {
+            let mut files = BTreeSet::from([graph_path.clone()]);
+            match load_file(&graph_path, engine.registry(), &opts.overrides) {
+                Err(e) => on_event(WatchEvent::ReadFailed {
+                    message: format!("{}: {e}", graph_path.display()),
+                }),
+                Ok(loaded) => {
+                    if loaded.has_errors() || loaded.graph.is_none() {
+                        on_event(WatchEvent::LoadFailed {
+                            rendered: loaded.render(opts.color),
+                        });
+                        // Keep watching what the last good graph read, plus the graph file.
+                        files.extend(watched_files.iter().cloned());
+                    } else if let Some(graph) = loaded.graph {
+                        files.extend(graph.input_files().iter().map(|p| absolute(p)));
+                        ignored = graph.output_files().iter().map(|p| absolute(p)).collect();
+                        run_no += 1;
+                        on_event(WatchEvent::RunStarted {
+                            n: run_no,
+                            changed: &changed,
+                        });
+                        let cancel = Arc::new(AtomicBool::new(false));
+                        running = Some((run_no, cancel.clone()));
+                        let (engine, tx, n, jobs) = (engine.clone(), tx.clone(), run_no, opts.jobs);
+                        let name = graph_path.display().to_string();
+                        std::thread::spawn(move || {
+                            let ro = RunOptions {
+                                jobs,
+                                cancel,
+                                observer: None,
+                                graph_name: name,
+                            };
+                            if let Ok((report, _)) = engine.run(&graph, &ro) {
+                                let _ = tx.send(Msg::Done(n, report));
+                            }
                         });
                     }
                 }
-                for d in watched_dirs.difference(&dirs) {
-                    let _ = debouncer.unwatch(d);
-                }
-                watched_dirs = dirs;
-                watched_files = files;
             }
+            // (Re)watch the parent directories of every file of interest.
+            let dirs: BTreeSet<PathBuf> = files
+                .iter()
+                .filter_map(|f| f.parent().map(Path::to_path_buf))
+                .collect();
+            for d in dirs.difference(&watched_dirs) {
+                if let Err(e) = debouncer.watch(d, RecursiveMode::NonRecursive) {
+                    on_event(WatchEvent::WatchError {
+                        message: format!("{}: {e}", d.display()),
+                    });
+                }
+            }
+            for d in watched_dirs.difference(&dirs) {
+                let _ = debouncer.unwatch(d);
+            }
+            watched_dirs = dirs;
+            watched_files = files;
         }
         match rx.recv_timeout(Duration::from_millis(100)) {
             Err(mpsc::RecvTimeoutError::Timeout) => {}

@@ -357,23 +357,39 @@ fn uncacheable_nodes_run_every_time() {
 fn loading_arbitrary_text_never_panics() {
     use proptest::prelude::*;
     let (reg, _) = toy_registry();
-    let seeds = [BASE, "(format: 1, nodes: {})", "(format: 1, nodes: {\"a\": (type: \"Toy\", inputs: {\"in\": [\"a.out\"]})})"];
-    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config { cases: 400, ..Default::default() });
+    let seeds = [
+        BASE,
+        "(format: 1, nodes: {})",
+        "(format: 1, nodes: {\"a\": (type: \"Toy\", inputs: {\"in\": [\"a.out\"]})})",
+    ];
+    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config {
+        cases: 400,
+        ..Default::default()
+    });
     runner
-        .run(&(0usize..3, proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>(), 0u8..3), 0..12)), |(s, edits)| {
-            let mut bytes = seeds[s].as_bytes().to_vec();
-            for (at, b, op) in edits {
-                let i = at.index(bytes.len().max(1)).min(bytes.len());
-                match op {
-                    0 if i < bytes.len() => bytes[i] = b,
-                    1 => bytes.insert(i, b),
-                    _ => bytes.truncate(i),
+        .run(
+            &(
+                0usize..3,
+                proptest::collection::vec(
+                    (any::<prop::sample::Index>(), any::<u8>(), 0u8..3),
+                    0..12,
+                ),
+            ),
+            |(s, edits)| {
+                let mut bytes = seeds[s].as_bytes().to_vec();
+                for (at, b, op) in edits {
+                    let i = at.index(bytes.len().max(1)).min(bytes.len());
+                    match op {
+                        0 if i < bytes.len() => bytes[i] = b,
+                        1 => bytes.insert(i, b),
+                        _ => bytes.truncate(i),
+                    }
                 }
-            }
-            let text = String::from_utf8_lossy(&bytes);
-            let l = load_str(&text, "fuzz.ron", Path::new("."), &reg, &[]);
-            let _ = l.render(false);
-            Ok(())
-        })
+                let text = String::from_utf8_lossy(&bytes);
+                let l = load_str(&text, "fuzz.ron", Path::new("."), &reg, &[]);
+                let _ = l.render(false);
+                Ok(())
+            },
+        )
         .unwrap();
 }
