@@ -150,10 +150,22 @@ pub struct Params<'a> {
     out: &'a mut String,
     first: bool,
     bad_real: &'a mut bool,
+    sink: &'a mut dyn Write,
+    io_error: &'a mut Option<std::io::Error>,
 }
+
+/// Entity text beyond this many bytes is passed on to the output while the entity is still being written, so
+/// one huge list (a million-point coordinate list) never sits in memory as one string.
+const FLUSH_AT: usize = 1 << 16;
 
 impl<'a> Params<'a> {
     fn sep(&mut self) {
+        if self.out.len() >= FLUSH_AT && self.io_error.is_none() {
+            if let Err(e) = self.sink.write_all(self.out.as_bytes()) {
+                *self.io_error = Some(e);
+            }
+            self.out.clear();
+        }
         if !self.first {
             self.out.push(',');
         }
@@ -164,6 +176,8 @@ impl<'a> Params<'a> {
             out: self.out,
             first: true,
             bad_real: self.bad_real,
+            sink: self.sink,
+            io_error: self.io_error,
         };
         f(&mut p);
     }
@@ -355,15 +369,21 @@ impl<W: Write> P21Writer<W> {
             self.line.push('(');
         }
         let mut bad = false;
+        let mut io_error = None;
         {
             let mut p = Params {
                 out: &mut self.line,
                 first: true,
                 bad_real: &mut bad,
+                sink: &mut self.w,
+                io_error: &mut io_error,
             };
             f(&mut p);
         }
         self.line.push_str(");\n");
+        if let Some(e) = io_error {
+            return Err(P21Error::Io(e));
+        }
         if bad {
             return Err(P21Error::NonFinite {
                 entity: id,
@@ -376,7 +396,8 @@ impl<W: Write> P21Writer<W> {
         Ok(Ref(id))
     }
 
-    /// Writes `#n=NAME(params);` and returns `#n`.
+    /// Writes `#n=NAME(params);` and returns `#n`. On an error the output is incomplete (a long entity may have
+    /// been written in part) and must be discarded, as the atomic exporters do.
     pub fn entity(&mut self, name: &str, f: impl FnOnce(&mut Params<'_>)) -> Result<Ref, P21Error> {
         self.emit(name, f, false)
     }
