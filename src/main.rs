@@ -235,19 +235,34 @@ impl Observer for TermProgress {
 fn print_report(report: &RunReport, quiet: bool) {
     if !quiet {
         for n in &report.nodes {
-            let summary: Vec<String> = n
-                .outputs
-                .iter()
-                .filter(|o| !o.summary.is_null())
-                .map(|o| format!("{}={}", o.port, compact(&o.summary)))
-                .collect();
             let status = format!("{:?}", n.status).to_lowercase();
+            let mut facts: Vec<String> = Vec::new();
+            for o in &n.outputs {
+                facts.extend(scalar_facts(&o.summary));
+            }
+            if let Some(c2m) = n.metrics.get("c2m").and_then(|m| m.get("signed")) {
+                let g = |k: &str| {
+                    c2m.get(k)
+                        .and_then(serde_json::Value::as_f64)
+                        .unwrap_or(f64::NAN)
+                };
+                facts = vec![format!(
+                    "C2M n={} mean={:.4} std={:.4} max={:.4} p95|d|={:.4} m",
+                    c2m.get("count")
+                        .and_then(serde_json::Value::as_u64)
+                        .unwrap_or(0),
+                    g("mean"),
+                    g("std"),
+                    g("max"),
+                    g("p95")
+                )];
+            }
             println!(
-                "{status:>9}  {:<20} {:<18} {:>9.1} ms  {}",
+                "{status:>9}  {:<22} {:<24} {:>9.1} ms  {}",
                 n.id,
                 n.type_id,
                 n.time_ms,
-                summary.join(" ")
+                facts.join(" ")
             );
             for w in &n.warnings {
                 println!("           warning: {w}");
@@ -262,21 +277,32 @@ fn print_report(report: &RunReport, quiet: bool) {
                     }
                 );
             }
+            for f in &n.files_written {
+                println!("           wrote {f}");
+            }
         }
     }
     println!("{}", report.one_line());
 }
 
-fn compact(v: &serde_json::Value) -> String {
-    let s = v.to_string();
-    if s.len() > 100 {
-        format!(
-            "{}…",
-            &s[..s.char_indices().nth(99).map(|(i, _)| i).unwrap_or(s.len())]
-        )
-    } else {
-        s
-    }
+/// `key=value` for the top-level numbers and short strings of a summary.
+fn scalar_facts(v: &serde_json::Value) -> Vec<String> {
+    let Some(map) = v.as_object() else {
+        return Vec::new();
+    };
+    map.iter()
+        .filter_map(|(k, v)| match v {
+            serde_json::Value::Number(n) if n.as_f64() != Some(0.0) || k == "value" => {
+                Some(format!("{k}={n}"))
+            }
+            serde_json::Value::String(s) if s.len() < 40 && !s.is_empty() => {
+                Some(format!("{k}={s}"))
+            }
+            serde_json::Value::Bool(b) => Some(format!("{k}={b}")),
+            _ => None,
+        })
+        .take(6)
+        .collect()
 }
 
 fn write_report(path: &Path, report: &RunReport) -> Result<()> {
