@@ -1,1 +1,10 @@
 //! Scan-to-BIM geometry: slicing a cloud into ordered section profiles, fitting them, and lofting, extruding and capping them into surfaces and solids.
+
+pub mod geom2d;
+pub mod slice;
+
+pub use slice::{
+    Profile, ProfileFit, ProfileSelector, Section, SectionAxis, SectionPlanes, SectionRange, Side,
+    SliceError, SliceOptions, select_from_sections, select_profiles, slice_cloud,
+    slice_with_planes,
+};
