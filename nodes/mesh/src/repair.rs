@@ -1,26 +1,922 @@
 //! Mesh repair: welding, degenerate and duplicate faces, non-manifold splitting, orientation, hole filling, self-intersections, small components.
+//!
+//! The steps run in this order, each counted in [`RepairReport`]:
+//! 1. **Weld** vertices closer than [`RepairOptions::weld_tolerance`] (a [`PointIndex`] radius
+//!    query; each cluster merges into its first vertex in canonical position order).
+//! 2. **Degenerate faces** (fewer than 3 distinct corners after welding, or zero area) and
+//!    **duplicate faces** (same vertex set) are removed.
+//! 3. **Non-manifold edges** (3 or more faces) are cut: two faces that traverse the edge in
+//!    opposite directions stay glued, the others are detached. Then every vertex whose faces form
+//!    more than one fan gets one copy per fan, so each edge has at most two faces and each vertex
+//!    a single fan.
+//! 4. **Self-intersections** (non-adjacent triangles that cross, found with a [`TriangleBvh`])
+//!    are resolved by removing the crossing faces; the holes they leave are filled in step 7.
+//! 5. **Orientation** is made consistent by a breadth-first walk over each component; closed
+//!    components are then turned outward (positive signed volume).
+//! 6. **Small components** (below [`RepairOptions::min_component_faces`] faces or
+//!    [`RepairOptions::min_component_area`] of the total area) are dropped; the largest
+//!    component always stays, so a non-empty mesh never comes out empty.
+//! 7. **Holes** up to [`RepairOptions::max_hole_edges`] edges and
+//!    [`RepairOptions::max_hole_diameter`] (fraction of the bounding-box diagonal) are filled
+//!    with a minimum-area triangulation (Liepa 2003), refined to the loop's edge length and
+//!    faired by umbrella smoothing of the new vertices. The longest loop of a component is its
+//!    outer boundary (a façade's edge) and is never filled when its diameter is at least
+//!    [`RepairOptions::outer_boundary_fraction`] of the component's size. Patches are
+//!    triangles, also in quad meshes.
 
-use montedoro_geom::Mesh;
+use crate::topology::{canonicalize, tri_normal};
+use glam::DVec3;
 use montedoro_geom::mesh::MeshError;
+use montedoro_geom::spatial::{PointIndex, TriangleBvh};
+use montedoro_geom::{Aabb, Faces, Mesh};
 
 /// Parameters of [`repair`].
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct RepairOptions {}
+#[derive(Debug, Clone, PartialEq)]
+pub struct RepairOptions {
+    /// Weld distance, metres. Default 1e-7; range 0 – 0.01 (0 merges only exact duplicates).
+    pub weld_tolerance: f64,
+    /// Largest hole filled, in boundary edges. Default 1000; range 0 – 10⁵ (0 fills none).
+    pub max_hole_edges: usize,
+    /// Largest hole filled, diameter as a fraction of the bounding-box diagonal. Default 0.25;
+    /// range 0 – 1.
+    pub max_hole_diameter: f64,
+    /// A component's longest loop is its outer boundary, kept open, when its diameter is at
+    /// least this fraction of the component's bounding-box diagonal. Default 0.5; range 0 – 1.
+    pub outer_boundary_fraction: f64,
+    /// Find and resolve self-intersections. Default true.
+    pub resolve_self_intersections: bool,
+    /// Components with fewer faces are dropped. Default 10; range 0 – any.
+    pub min_component_faces: usize,
+    /// Components with less than this fraction of the total area are dropped. Default 0.001;
+    /// range 0 – 1.
+    pub min_component_area: f64,
+}
 
-/// What [`repair`] found and fixed.
+impl Default for RepairOptions {
+    fn default() -> Self {
+        Self {
+            weld_tolerance: 1e-7,
+            max_hole_edges: 1000,
+            max_hole_diameter: 0.25,
+            outer_boundary_fraction: 0.5,
+            resolve_self_intersections: true,
+            min_component_faces: 10,
+            min_component_area: 0.001,
+        }
+    }
+}
+
+/// What [`repair`] found and fixed, by kind and count.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct RepairReport {}
+pub struct RepairReport {
+    /// Vertices merged into another by welding.
+    pub welded_vertices: usize,
+    /// Faces removed as degenerate.
+    pub degenerate_faces: usize,
+    /// Faces removed as duplicates.
+    pub duplicate_faces: usize,
+    /// Edges found with three or more faces.
+    pub non_manifold_edges: usize,
+    /// Faces removed because an edge still had more than two faces after cutting.
+    pub non_manifold_faces_removed: usize,
+    /// Vertex copies made to split non-manifold vertices.
+    pub split_vertices: usize,
+    /// Pairs of crossing triangles found.
+    pub self_intersections: usize,
+    /// Faces removed to resolve them.
+    pub intersecting_faces_removed: usize,
+    /// Faces flipped to make orientation consistent (and outward for closed components).
+    pub flipped_faces: usize,
+    /// Edges where no consistent orientation exists (non-orientable parts).
+    pub orientation_conflicts: usize,
+    /// Components dropped as too small, and their faces.
+    pub small_components: usize,
+    /// Faces in the dropped components.
+    pub small_component_faces: usize,
+    /// Boundary loops found (after the steps above).
+    pub boundary_loops: usize,
+    /// Holes filled.
+    pub holes_filled: usize,
+    /// Loops left open because they exceed the size thresholds.
+    pub holes_too_large: usize,
+    /// Loops kept open as outer boundaries.
+    pub outer_boundaries_kept: usize,
+    /// Triangles added by hole filling.
+    pub patch_faces: usize,
+    /// Vertices added by hole filling.
+    pub patch_vertices: usize,
+}
 
 /// Why [`repair`] refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RepairError {
-    /// The mesh breaks an invariant.
+    /// The mesh breaks an invariant (index out of range, NaN coordinate, attribute length).
     #[error("invalid mesh: {0}")]
     Invalid(#[from] MeshError),
+    /// The mesh has more corners than 32-bit indices can hold.
+    #[error("mesh too large: {0} corners")]
+    TooLarge(usize),
 }
 
-/// Repairs `mesh`.
-pub fn repair(mesh: &Mesh, _opts: &RepairOptions) -> Result<(Mesh, RepairReport), RepairError> {
+/// Repairs `mesh`; see the module docs for the steps. Per-vertex normals and colours and face
+/// groups are dropped (repair changes the vertex set); positions of kept vertices are unchanged.
+pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport), RepairError> {
     mesh.validate()?;
-    Ok((mesh.clone(), RepairReport {}))
+    if mesh.faces.indices().len() >= u32::MAX as usize / 4 {
+        return Err(RepairError::TooLarge(mesh.faces.indices().len()));
+    }
+    let mut rep = RepairReport::default();
+    let canon = canonicalize(mesh).mesh;
+    let mut pos = canon.positions.clone();
+    let mut faces: Vec<Vec<u32>> = canon.faces.iter().map(|f| f.to_vec()).collect();
+    let diag = canon.bbox().diagonal().max(f64::MIN_POSITIVE);
+
+    // 1. Weld.
+    let rep_of = weld(&pos, opts.weld_tolerance, &mut rep);
+    for f in &mut faces {
+        for v in f.iter_mut() {
+            *v = rep_of[*v as usize];
+        }
+    }
+    // 2. Degenerate and duplicate faces.
+    let area_eps = (1e-12 * diag) * (1e-12 * diag);
+    faces = faces
+        .into_iter()
+        .filter_map(|mut f| {
+            f.dedup();
+            while f.len() > 1 && f.first() == f.last() {
+                f.pop();
+            }
+            let mut s = f.clone();
+            s.sort_unstable();
+            s.dedup();
+            if s.len() < 3 || s.len() != f.len() || poly_area2(&pos, &f) <= area_eps {
+                rep.degenerate_faces += 1;
+                None
+            } else {
+                Some(f)
+            }
+        })
+        .collect();
+    {
+        let mut keyed: Vec<(Vec<u32>, usize)> = faces
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let mut s = f.clone();
+                s.sort_unstable();
+                (s, i)
+            })
+            .collect();
+        keyed.sort();
+        let mut keep = vec![true; faces.len()];
+        for w in keyed.windows(2) {
+            if w[0].0 == w[1].0 {
+                keep[w[1].1] = false;
+                rep.duplicate_faces += 1;
+            }
+        }
+        let mut k = keep.iter();
+        faces.retain(|_| *k.next().unwrap_or(&true));
+    }
+    // 3. Non-manifold edges and vertices.
+    split_non_manifold(&mut pos, &mut faces, &mut rep, true);
+    // 4. Self-intersections.
+    if opts.resolve_self_intersections && !faces.is_empty() {
+        // Faces touching a boundary stay (removing them would move an outer boundary).
+        let mut on_boundary = vec![false; pos.len()];
+        let e = edge_table(&faces);
+        for (s, t) in groups(&e, |x| (x.0, x.1)) {
+            if t - s == 1 {
+                on_boundary[e[s].0 as usize] = true;
+                on_boundary[e[s].1 as usize] = true;
+            }
+        }
+        let mut bad = self_intersections(&pos, &faces, &mut rep);
+        bad.retain(|&f| faces[f].iter().all(|&v| !on_boundary[v as usize]));
+        if !bad.is_empty() && bad.len() < faces.len() {
+            rep.intersecting_faces_removed = bad.len();
+            let mut k = 0;
+            faces.retain(|_| {
+                k += 1;
+                bad.binary_search(&(k - 1)).is_err()
+            });
+            split_non_manifold(&mut pos, &mut faces, &mut rep, false);
+        }
+    }
+    // 5. Orientation.
+    orient(&pos, &mut faces, &mut rep);
+    // 6. Small components.
+    drop_small_components(&pos, &mut faces, opts, &mut rep);
+    // 7. Holes.
+    fill_holes(&mut pos, &mut faces, opts, diag, &mut rep);
+    if rep.holes_filled > 0 {
+        split_non_manifold(&mut pos, &mut faces, &mut rep, false);
+    }
+
+    // Output: referenced vertices in order.
+    let mut new_of = vec![u32::MAX; pos.len()];
+    let mut positions = Vec::new();
+    let mut out = Faces::with_capacity(faces.len(), 3);
+    for f in &faces {
+        for &v in f {
+            if new_of[v as usize] == u32::MAX {
+                new_of[v as usize] = 0;
+            }
+        }
+    }
+    for (v, n) in new_of.iter_mut().enumerate() {
+        if *n == 0 {
+            *n = positions.len() as u32;
+            positions.push(pos[v]);
+        }
+    }
+    for f in &faces {
+        let g: Vec<u32> = f.iter().map(|&v| new_of[v as usize]).collect();
+        out.push(&g);
+    }
+    Ok((
+        Mesh {
+            origin: mesh.origin,
+            positions,
+            faces: out,
+            ..Default::default()
+        },
+        rep,
+    ))
+}
+
+fn poly_area2(pos: &[DVec3], f: &[u32]) -> f64 {
+    let mut n = DVec3::ZERO;
+    for k in 1..f.len().saturating_sub(1) {
+        n += tri_normal(
+            pos[f[0] as usize],
+            pos[f[k] as usize],
+            pos[f[k + 1] as usize],
+        );
+    }
+    n.length_squared()
+}
+
+fn weld(pos: &[DVec3], tol: f64, rep: &mut RepairReport) -> Vec<u32> {
+    let n = pos.len();
+    let mut rep_of: Vec<u32> = (0..n as u32).collect();
+    if n == 0 {
+        return rep_of;
+    }
+    let mut assigned = vec![false; n];
+    if tol > 0.0 {
+        let index = PointIndex::new(pos);
+        for v in 0..n {
+            if assigned[v] {
+                continue;
+            }
+            assigned[v] = true;
+            for (w, _) in index.within_radius(pos[v], tol) {
+                if !assigned[w] {
+                    assigned[w] = true;
+                    rep_of[w] = v as u32;
+                    rep.welded_vertices += 1;
+                }
+            }
+        }
+    } else {
+        // Exact duplicates are adjacent in canonical (position-sorted) order.
+        for v in 1..n {
+            if pos[v] == pos[v - 1] {
+                rep_of[v] = rep_of[v - 1];
+                rep.welded_vertices += 1;
+            }
+        }
+    }
+    rep_of
+}
+
+/// Undirected edge table: `(lo, hi, face, forward)` sorted.
+fn edge_table(faces: &[Vec<u32>]) -> Vec<(u32, u32, u32, bool)> {
+    let mut e = Vec::with_capacity(faces.len() * 3);
+    for (fi, f) in faces.iter().enumerate() {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            e.push((a.min(b), a.max(b), fi as u32, a < b));
+        }
+    }
+    e.sort_unstable();
+    e
+}
+
+fn groups<T, K: PartialEq>(v: &[T], key: impl Fn(&T) -> K) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut s = 0;
+    while s < v.len() {
+        let mut e = s + 1;
+        while e < v.len() && key(&v[e]) == key(&v[s]) {
+            e += 1;
+        }
+        out.push((s, e));
+        s = e;
+    }
+    out
+}
+
+struct Uf(Vec<u32>);
+impl Uf {
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.0[x as usize] != x {
+            let p = self.0[self.0[x as usize] as usize];
+            self.0[x as usize] = p;
+            x = p;
+        }
+        x
+    }
+    fn union(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            let (lo, hi) = (a.min(b), a.max(b));
+            self.0[hi as usize] = lo;
+        }
+    }
+}
+
+/// Cuts non-manifold edges and splits multi-fan vertices (see the module docs).
+fn split_non_manifold(
+    pos: &mut Vec<DVec3>,
+    faces: &mut Vec<Vec<u32>>,
+    rep: &mut RepairReport,
+    count_edges: bool,
+) {
+    for _round in 0..3 {
+        let e = edge_table(faces);
+        let mut corner_base = Vec::with_capacity(faces.len() + 1);
+        let mut acc = 0u32;
+        for f in faces.iter() {
+            corner_base.push(acc);
+            acc += f.len() as u32;
+        }
+        let corner = |f: u32, v: u32| -> u32 {
+            let k = faces[f as usize].iter().position(|&x| x == v).unwrap_or(0);
+            corner_base[f as usize] + k as u32
+        };
+        let mut uf = Uf((0..acc).collect());
+        let mut bad_edges = 0;
+        for (s, t) in groups(&e, |x| (x.0, x.1)) {
+            let g = &e[s..t];
+            let pairs: Vec<(u32, u32)> = if g.len() == 2 {
+                vec![(g[0].2, g[1].2)]
+            } else if g.len() > 2 {
+                bad_edges += 1;
+                // Glue the first forward face to the first backward face.
+                match (g.iter().find(|x| x.3), g.iter().find(|x| !x.3)) {
+                    (Some(a), Some(b)) => vec![(a.2, b.2)],
+                    _ => vec![],
+                }
+            } else {
+                vec![]
+            };
+            for (f, h) in pairs {
+                let (a, b) = (g[0].0, g[0].1);
+                uf.union(corner(f, a), corner(h, a));
+                uf.union(corner(f, b), corner(h, b));
+            }
+        }
+        if count_edges && _round == 0 {
+            rep.non_manifold_edges += bad_edges;
+        }
+        // One vertex per (vertex, fan root).
+        let mut keyed: Vec<(u32, u32, u32)> = Vec::with_capacity(acc as usize);
+        for (fi, f) in faces.iter().enumerate() {
+            for (k, &v) in f.iter().enumerate() {
+                let c = corner_base[fi] + k as u32;
+                keyed.push((v, uf.find(c), c));
+            }
+        }
+        keyed.sort_unstable();
+        let mut new_corner = vec![0u32; acc as usize];
+        let mut split = 0;
+        for (s, t) in groups(&keyed, |x| x.0) {
+            let g = &keyed[s..t];
+            let mut first = true;
+            for (s2, t2) in groups(g, |x| x.1) {
+                let id = if first {
+                    g[0].0
+                } else {
+                    pos.push(pos[g[0].0 as usize]);
+                    split += 1;
+                    pos.len() as u32 - 1
+                };
+                first = false;
+                for x in &g[s2..t2] {
+                    new_corner[x.2 as usize] = id;
+                }
+            }
+        }
+        rep.split_vertices += split;
+        for (fi, f) in faces.iter_mut().enumerate() {
+            for (k, v) in f.iter_mut().enumerate() {
+                *v = new_corner[(corner_base[fi] + k as u32) as usize];
+            }
+        }
+        // Edges that still have more than two faces lose the extra faces.
+        let e = edge_table(faces);
+        let mut drop = vec![false; faces.len()];
+        let mut any = false;
+        for (s, t) in groups(&e, |x| (x.0, x.1)) {
+            if t - s > 2 {
+                for x in &e[s + 2..t] {
+                    if !drop[x.2 as usize] {
+                        drop[x.2 as usize] = true;
+                        rep.non_manifold_faces_removed += 1;
+                        any = true;
+                    }
+                }
+            }
+        }
+        if !any && split == 0 {
+            return;
+        }
+        let mut k = drop.iter();
+        faces.retain(|_| !*k.next().unwrap_or(&false));
+        if !any {
+            return;
+        }
+    }
+}
+
+/// Indices (sorted) of faces that cross a non-adjacent face.
+fn self_intersections(pos: &[DVec3], faces: &[Vec<u32>], rep: &mut RepairReport) -> Vec<usize> {
+    let mut tri_faces = Faces::new();
+    for f in faces {
+        tri_faces.push(f);
+    }
+    let m = Mesh {
+        positions: pos.to_vec(),
+        faces: tri_faces,
+        ..Default::default()
+    };
+    let bvh = TriangleBvh::new(&m);
+    let tris: Vec<([u32; 3], usize)> = m.faces.triangles().collect();
+    let mut bad = Vec::new();
+    for (ti, &(t, fi)) in tris.iter().enumerate() {
+        let p = t.map(|v| pos[v as usize]);
+        let c = (p[0] + p[1] + p[2]) / 3.0;
+        let r = p.iter().map(|q| (*q - c).length()).fold(0.0, f64::max);
+        for tj in bvh.triangles_within(c, r * 1.0000001) {
+            if tj <= ti {
+                continue;
+            }
+            let (u, fj) = tris[tj];
+            if fj == fi || u.iter().any(|v| t.contains(v)) {
+                continue;
+            }
+            let q = u.map(|v| pos[v as usize]);
+            if tri_tri_intersect(p, q) {
+                rep.self_intersections += 1;
+                bad.push(fi);
+                bad.push(fj);
+            }
+        }
+    }
+    bad.sort_unstable();
+    bad.dedup();
+    bad
+}
+
+/// Whether two triangles with no shared vertex cross (segment–triangle tests both ways).
+fn tri_tri_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
+    let seg_tri = |p: DVec3, q: DVec3, t: [DVec3; 3]| -> bool {
+        let n = tri_normal(t[0], t[1], t[2]);
+        let (dp, dq) = ((p - t[0]).dot(n), (q - t[0]).dot(n));
+        if dp == 0.0 && dq == 0.0 || dp * dq > 0.0 {
+            return false;
+        }
+        let x = p + (q - p) * (dp / (dp - dq));
+        let inside = |u: DVec3, v: DVec3| tri_normal(u, v, x).dot(n) >= 0.0;
+        inside(t[0], t[1]) && inside(t[1], t[2]) && inside(t[2], t[0])
+    };
+    (0..3).any(|k| seg_tri(a[k], a[(k + 1) % 3], b))
+        || (0..3).any(|k| seg_tri(b[k], b[(k + 1) % 3], a))
+}
+
+/// Breadth-first orientation per component, then outward for closed components.
+fn orient(pos: &[DVec3], faces: &mut [Vec<u32>], rep: &mut RepairReport) {
+    let e = edge_table(faces);
+    let nf = faces.len();
+    let mut adj: Vec<Vec<(u32, bool)>> = vec![Vec::new(); nf];
+    let mut has_boundary = vec![false; nf];
+    for (s, t) in groups(&e, |x| (x.0, x.1)) {
+        if t - s == 2 {
+            let (a, b) = (e[s], e[s + 1]);
+            // `same`: both traverse the edge the same way (one must flip relative to the other).
+            let same = a.3 == b.3;
+            adj[a.2 as usize].push((b.2, same));
+            adj[b.2 as usize].push((a.2, same));
+        } else {
+            for x in &e[s..t] {
+                has_boundary[x.2 as usize] = true;
+            }
+        }
+    }
+    let mut flip: Vec<Option<bool>> = vec![None; nf];
+    let mut queue = std::collections::VecDeque::new();
+    for start in 0..nf {
+        if flip[start].is_some() {
+            continue;
+        }
+        let mut comp = Vec::new();
+        flip[start] = Some(false);
+        queue.push_back(start);
+        while let Some(f) = queue.pop_front() {
+            comp.push(f);
+            let ff = flip[f].unwrap_or(false);
+            for &(g, same) in &adj[f] {
+                let want = ff ^ same;
+                match flip[g as usize] {
+                    None => {
+                        flip[g as usize] = Some(want);
+                        queue.push_back(g as usize);
+                    }
+                    Some(x) if x != want => rep.orientation_conflicts += 1,
+                    _ => {}
+                }
+            }
+        }
+        let closed = comp.iter().all(|&f| !has_boundary[f]);
+        if closed {
+            let c = comp
+                .iter()
+                .flat_map(|&f| faces[f].iter())
+                .fold(Aabb::empty(), |mut b, &v| {
+                    b.grow(pos[v as usize]);
+                    b
+                })
+                .center();
+            let mut vol = 0.0;
+            for &f in &comp {
+                let fv = &faces[f];
+                let sign = if flip[f] == Some(true) { -1.0 } else { 1.0 };
+                for k in 1..fv.len() - 1 {
+                    let (p0, p1, p2) = (
+                        pos[fv[0] as usize] - c,
+                        pos[fv[k] as usize] - c,
+                        pos[fv[k + 1] as usize] - c,
+                    );
+                    vol += sign * p0.dot(p1.cross(p2));
+                }
+            }
+            if vol < 0.0 {
+                for &f in &comp {
+                    flip[f] = flip[f].map(|x| !x);
+                }
+            }
+        }
+    }
+    rep.orientation_conflicts /= 2;
+    for (f, fl) in faces.iter_mut().zip(flip) {
+        if fl == Some(true) {
+            f.reverse();
+            rep.flipped_faces += 1;
+        }
+    }
+}
+
+/// Face components (sharing a vertex joins them), as a component id per face.
+fn components(nv: usize, faces: &[Vec<u32>]) -> Vec<u32> {
+    let mut uf = Uf((0..nv as u32).collect());
+    for f in faces {
+        for w in f.windows(2) {
+            uf.union(w[0], w[1]);
+        }
+    }
+    faces.iter().map(|f| uf.find(f[0])).collect()
+}
+
+fn drop_small_components(
+    pos: &[DVec3],
+    faces: &mut Vec<Vec<u32>>,
+    opts: &RepairOptions,
+    rep: &mut RepairReport,
+) {
+    if faces.is_empty() {
+        return;
+    }
+    let comp = components(pos.len(), faces);
+    let mut stats: std::collections::BTreeMap<u32, (usize, f64)> = Default::default();
+    let mut total = 0.0;
+    for (f, &c) in faces.iter().zip(&comp) {
+        let a = poly_area2(pos, f).sqrt() * 0.5;
+        let s = stats.entry(c).or_default();
+        s.0 += 1;
+        s.1 += a;
+        total += a;
+    }
+    let largest = stats
+        .iter()
+        .max_by(|a, b| a.1.1.total_cmp(&b.1.1).then(b.0.cmp(a.0)))
+        .map(|(c, _)| *c);
+    let small: std::collections::BTreeSet<u32> = stats
+        .iter()
+        .filter(|(c, s)| {
+            Some(**c) != largest
+                && (s.0 < opts.min_component_faces || s.1 < opts.min_component_area * total)
+        })
+        .map(|(c, _)| *c)
+        .collect();
+    rep.small_components = small.len();
+    let mut k = comp.iter();
+    faces.retain(|_| {
+        let drop = k.next().is_some_and(|c| small.contains(c));
+        if drop {
+            rep.small_component_faces += 1;
+        }
+        !drop
+    });
+}
+
+/// Boundary loops as vertex sequences in hole order (the reverse of the faces' traversal).
+fn boundary_loops(faces: &[Vec<u32>]) -> Vec<Vec<u32>> {
+    let e = edge_table(faces);
+    // Hole edge b→a for every face edge a→b that has no twin.
+    let mut next: std::collections::BTreeMap<u32, u32> = Default::default();
+    for (s, t) in groups(&e, |x| (x.0, x.1)) {
+        if t - s == 1 {
+            let x = e[s];
+            let (a, b) = if x.3 { (x.0, x.1) } else { (x.1, x.0) };
+            next.insert(b, a);
+        }
+    }
+    let mut loops = Vec::new();
+    let mut used: std::collections::BTreeSet<u32> = Default::default();
+    for (&start, _) in next.iter() {
+        if used.contains(&start) {
+            continue;
+        }
+        let mut lp = vec![start];
+        used.insert(start);
+        let mut cur = start;
+        let mut closed = false;
+        while let Some(&n) = next.get(&cur) {
+            if n == start {
+                closed = true;
+                break;
+            }
+            if !used.insert(n) {
+                break;
+            }
+            lp.push(n);
+            cur = n;
+        }
+        if closed && lp.len() >= 3 {
+            loops.push(lp);
+        }
+    }
+    loops
+}
+
+fn fill_holes(
+    pos: &mut Vec<DVec3>,
+    faces: &mut Vec<Vec<u32>>,
+    opts: &RepairOptions,
+    diag: f64,
+    rep: &mut RepairReport,
+) {
+    let loops = boundary_loops(faces);
+    rep.boundary_loops = loops.len();
+    if loops.is_empty() {
+        return;
+    }
+    // Component of each loop (by its first vertex) and component sizes.
+    let comp_of_face = components(pos.len(), faces);
+    let mut comp_of_vertex = vec![u32::MAX; pos.len()];
+    let mut comp_box: std::collections::BTreeMap<u32, Aabb> = Default::default();
+    for (f, &c) in faces.iter().zip(&comp_of_face) {
+        let b = comp_box.entry(c).or_insert_with(Aabb::empty);
+        for &v in f {
+            comp_of_vertex[v as usize] = c;
+            b.grow(pos[v as usize]);
+        }
+    }
+    let length = |lp: &[u32], pos: &[DVec3]| -> f64 {
+        (0..lp.len())
+            .map(|k| (pos[lp[(k + 1) % lp.len()] as usize] - pos[lp[k] as usize]).length())
+            .sum()
+    };
+    let diameter = |lp: &[u32], pos: &[DVec3]| -> f64 {
+        Aabb::from_points(&lp.iter().map(|&v| pos[v as usize]).collect::<Vec<_>>()).diagonal()
+    };
+    // Longest loop per component.
+    let mut longest: std::collections::BTreeMap<u32, (f64, usize)> = Default::default();
+    for (i, lp) in loops.iter().enumerate() {
+        let c = comp_of_vertex[lp[0] as usize];
+        let l = length(lp, pos);
+        let e = longest.entry(c).or_insert((l, i));
+        if l > e.0 {
+            *e = (l, i);
+        }
+    }
+    let mut edges: std::collections::HashSet<(u32, u32)> =
+        edge_table(faces).iter().map(|x| (x.0, x.1)).collect();
+    for (i, lp) in loops.iter().enumerate() {
+        let c = comp_of_vertex[lp[0] as usize];
+        let d = diameter(lp, pos);
+        if longest.get(&c).map(|x| x.1) == Some(i) {
+            let size = comp_box.get(&c).map_or(0.0, |b| b.diagonal());
+            if d >= opts.outer_boundary_fraction * size {
+                rep.outer_boundaries_kept += 1;
+                continue;
+            }
+        }
+        if lp.len() > opts.max_hole_edges || d > opts.max_hole_diameter * diag {
+            rep.holes_too_large += 1;
+            continue;
+        }
+        let (nf0, nv0) = (faces.len(), pos.len());
+        fill_one(pos, faces, lp, &mut edges);
+        rep.holes_filled += 1;
+        rep.patch_faces += faces.len() - nf0;
+        rep.patch_vertices += pos.len() - nv0;
+    }
+}
+
+/// Minimum-area triangulation of the loop, refinement and umbrella fairing.
+fn fill_one(
+    pos: &mut Vec<DVec3>,
+    faces: &mut Vec<Vec<u32>>,
+    lp: &[u32],
+    edges: &mut std::collections::HashSet<(u32, u32)>,
+) {
+    let n = lp.len();
+    let p: Vec<DVec3> = lp.iter().map(|&v| pos[v as usize]).collect();
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    // Minimum-area triangulation; diagonals that already exist as mesh edges are forbidden.
+    let dp = if n <= 200 {
+        let area = |i: usize, j: usize, k: usize| tri_normal(p[i], p[j], p[k]).length();
+        let mut w = vec![0.0f64; n * n];
+        let mut arg = vec![0u32; n * n];
+        for len in 2..n {
+            for i in 0..n - len {
+                let j = i + len;
+                if !(i == 0 && j == n - 1) && edges.contains(&key(lp[i], lp[j])) {
+                    w[i * n + j] = f64::INFINITY;
+                    continue;
+                }
+                let mut best = f64::INFINITY;
+                let mut bk = i + 1;
+                for k in i + 1..j {
+                    let v = w[i * n + k] + w[k * n + j] + area(i, k, j);
+                    if v < best {
+                        best = v;
+                        bk = k;
+                    }
+                }
+                w[i * n + j] = best;
+                arg[i * n + j] = bk as u32;
+            }
+        }
+        w[n - 1].is_finite().then_some(arg)
+    } else {
+        None
+    };
+    if let Some(arg) = dp {
+        let mut stack = vec![(0usize, n - 1)];
+        while let Some((i, j)) = stack.pop() {
+            if j < i + 2 {
+                continue;
+            }
+            let k = arg[i * n + j] as usize;
+            // Loop order is the hole's order, which the patch faces follow.
+            tris.push([lp[i], lp[k], lp[j]]);
+            stack.push((i, k));
+            stack.push((k, j));
+        }
+    }
+    let fan = tris.is_empty();
+    if fan {
+        // Large loops: fan from a new centre vertex (then refined and faired below).
+        let c = p.iter().copied().sum::<DVec3>() / n as f64;
+        pos.push(c);
+        let ci = pos.len() as u32 - 1;
+        for k in 0..n {
+            tris.push([lp[k], lp[(k + 1) % n], ci]);
+        }
+    }
+    // Refinement: split patch triangles much larger than the loop's edge length.
+    let mean_edge = (0..n)
+        .map(|k| (p[(k + 1) % n] - p[k]).length())
+        .sum::<f64>()
+        / n as f64;
+    let target_area = 0.5 * (3f64.sqrt() / 4.0) * mean_edge * mean_edge * 2.0;
+    let fixed = pos.len();
+    let mut new_vertices: Vec<u32> = Vec::new();
+    if tris.len() > 1 || fan {
+        for _ in 0..6 {
+            let mut next = Vec::with_capacity(tris.len());
+            let mut changed = false;
+            for t in &tris {
+                let q = t.map(|v| pos[v as usize]);
+                let a = 0.5 * tri_normal(q[0], q[1], q[2]).length();
+                if a > 2.0 * target_area {
+                    pos.push((q[0] + q[1] + q[2]) / 3.0);
+                    let c = pos.len() as u32 - 1;
+                    new_vertices.push(c);
+                    next.push([t[0], t[1], c]);
+                    next.push([t[1], t[2], c]);
+                    next.push([t[2], t[0], c]);
+                    changed = true;
+                } else {
+                    next.push(*t);
+                }
+            }
+            tris = next;
+            flip_patch(pos, &mut tris, lp);
+            if !changed {
+                break;
+            }
+        }
+    }
+    if fan {
+        new_vertices.push(fixed as u32 - 1);
+    }
+    // Umbrella fairing of the new vertices (loop vertices fixed).
+    if !new_vertices.is_empty() {
+        let mut nbrs: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+        for t in &tris {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                nbrs.entry(a).or_default().push(b);
+                nbrs.entry(b).or_default().push(a);
+            }
+        }
+        for _ in 0..30 {
+            for &v in &new_vertices {
+                if let Some(ns) = nbrs.get(&v) {
+                    let avg = ns.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / ns.len() as f64;
+                    pos[v as usize] = pos[v as usize].lerp(avg, 0.5);
+                }
+            }
+        }
+    }
+    for t in &tris {
+        for k in 0..3 {
+            edges.insert(key(t[k], t[(k + 1) % 3]));
+        }
+    }
+    faces.extend(tris.iter().map(|t| t.to_vec()));
+}
+
+/// Delaunay-style flips of interior patch edges (maximise the smaller opposite angle sum).
+fn flip_patch(pos: &[DVec3], tris: &mut [[u32; 3]], lp: &[u32]) {
+    let on_loop = |a: u32, b: u32| {
+        let n = lp.len();
+        (0..n).any(|k| {
+            let (x, y) = (lp[k], lp[(k + 1) % n]);
+            (x == a && y == b) || (x == b && y == a)
+        })
+    };
+    for _ in 0..4 {
+        let mut flipped = false;
+        let mut map: std::collections::BTreeMap<(u32, u32), Vec<(usize, u32)>> = Default::default();
+        for (ti, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                map.entry((a.min(b), a.max(b))).or_default().push((ti, c));
+            }
+        }
+        let existing: std::collections::BTreeSet<(u32, u32)> = map.keys().copied().collect();
+        let mut touched = vec![false; tris.len()];
+        for ((a, b), v) in map {
+            if v.len() != 2 || on_loop(a, b) {
+                continue;
+            }
+            let ((t0, c0), (t1, c1)) = (v[0], v[1]);
+            if touched[t0]
+                || touched[t1]
+                || existing.contains(&(c0.min(c1), c0.max(c1)))
+                || (lp.contains(&c0) && lp.contains(&c1))
+            {
+                continue;
+            }
+            let ang = |c: u32| {
+                let (u, w) = (
+                    pos[a as usize] - pos[c as usize],
+                    pos[b as usize] - pos[c as usize],
+                );
+                u.angle_between(w)
+            };
+            if ang(c0) + ang(c1) > std::f64::consts::PI + 1e-9 {
+                // New edge c0–c1; keep orientation of t0 (which runs a→b or b→a).
+                let t = tris[t0];
+                let k = (0..3).position(|k| t[k] == c0).unwrap_or(0);
+                let (x, y) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+                tris[t0] = [c0, x, c1];
+                tris[t1] = [c1, y, c0];
+                touched[t0] = true;
+                touched[t1] = true;
+                flipped = true;
+            }
+        }
+        if !flipped {
+            break;
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! Decimation properties on random and real meshes: manifold output, no fold-overs, targets met
 //! within 1 %, no new boundary, byte-identical results for the same input and for shuffled
 //! vertex/face order.
+#![allow(clippy::unwrap_used)] // A failing unwrap is a failing test.
 
 use montedoro_geom::codec::encode_mesh;
 use montedoro_geom::ops::mesh_stats::mesh_stats;

@@ -1,0 +1,171 @@
+//! Repair on synthetic damage (holes, flipped faces, duplicate vertices and faces, non-manifold
+//! fins) and on the real holed bunny and the open Sceaux façade.
+#![allow(clippy::unwrap_used)] // A failing unwrap is a failing test.
+
+use montedoro_geom::ops::mesh_stats::mesh_stats;
+use montedoro_geom::rng::Rng;
+use montedoro_geom::spatial::TriangleBvh;
+use montedoro_geom::synthetic::shapes::uv_sphere;
+use montedoro_geom::{DVec3, Faces, Mesh};
+use montedoro_mesh::repair::{RepairOptions, repair};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn rebuild(m: &Mesh, faces: &[Vec<u32>]) -> Mesh {
+    let mut f = Faces::new();
+    for x in faces {
+        f.push(x);
+    }
+    Mesh {
+        positions: m.positions.clone(),
+        faces: f,
+        ..Default::default()
+    }
+}
+
+fn assert_clean(out: &Mesh) {
+    let s = mesh_stats(out).unwrap();
+    assert_eq!(s.non_manifold_edges, 0);
+    assert_eq!(s.non_manifold_vertices, 0);
+    assert!(s.is_consistently_oriented);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, .. ProptestConfig::default() })]
+    #[test]
+    fn damaged_spheres_come_back_closed_and_outward(seed in 0u64..500, holes in 1usize..4, flips in 0usize..6) {
+        let m = uv_sphere(DVec3::ZERO, 1.0, 24, 12);
+        let mut rng = Rng::new(seed);
+        let mut faces: Vec<Vec<u32>> = m.faces.iter().map(|f| f.to_vec()).collect();
+        for _ in 0..flips {
+            let i = rng.below(faces.len() as u64) as usize;
+            faces[i].reverse();
+        }
+        for _ in 0..holes {
+            let i = rng.below(faces.len() as u64) as usize;
+            faces.remove(i);
+        }
+        let i = rng.below(faces.len() as u64) as usize;
+        let dup = faces[i].clone();
+        faces.push(dup);
+        let (out, rep) = repair(&rebuild(&m, &faces), &RepairOptions::default()).unwrap();
+        assert_clean(&out);
+        let s = mesh_stats(&out).unwrap();
+        prop_assert!(s.is_closed, "{:?}", rep);
+        prop_assert!(s.volume > 0.0);
+        prop_assert_eq!(s.genus, Some(0));
+        prop_assert_eq!(rep.duplicate_faces, 1);
+    }
+}
+
+#[test]
+fn welds_splits_fins_and_fills() {
+    // Two triangles sharing an edge through duplicated vertices, plus a fin on that edge.
+    let p = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(1.0, 1.0, 0.0),
+        DVec3::new(0.5, 0.5, 1.0),
+    ];
+    let m = Mesh {
+        positions: p,
+        faces: Faces::from_triangles(&[[0, 1, 2], [3, 5, 4], [1, 2, 6], [0, 0, 1]]),
+        ..Default::default()
+    };
+    let opts = RepairOptions {
+        min_component_faces: 0,
+        min_component_area: 0.0,
+        ..Default::default()
+    };
+    let (out, rep) = repair(&m, &opts).unwrap();
+    assert_eq!(rep.welded_vertices, 2);
+    assert_eq!(rep.degenerate_faces, 1);
+    assert_eq!(rep.non_manifold_edges, 1);
+    assert_clean(&out);
+    assert!(out.face_count() >= 2);
+}
+
+#[test]
+fn empty_stays_empty_and_nan_is_an_error() {
+    let (out, _) = repair(&Mesh::default(), &RepairOptions::default()).unwrap();
+    assert_eq!(out.face_count(), 0);
+    let mut m = uv_sphere(DVec3::ZERO, 1.0, 8, 4);
+    m.positions[0].y = f64::NAN;
+    assert!(repair(&m, &RepairOptions::default()).is_err());
+    // A tiny mesh is never emptied by the small-component rule.
+    let t = Mesh::from_triangles(vec![DVec3::ZERO, DVec3::X, DVec3::Y], &[[0, 1, 2]]);
+    assert_eq!(
+        repair(&t, &RepairOptions::default())
+            .unwrap()
+            .0
+            .face_count(),
+        1
+    );
+}
+
+fn real(rel: &str) -> Option<Mesh> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
+    if !p.exists() {
+        println!("skipped: ../shared/data not present");
+        return None;
+    }
+    Some(montedoro_geom::io::read_mesh(&p).expect("read"))
+}
+
+#[test]
+fn holed_bunny_is_closed_manifold_and_close_to_the_input() {
+    let Some(m) = real("meshes/pymeshfix_StanfordBunny_holes.ply") else {
+        return;
+    };
+    let before = mesh_stats(&m).unwrap();
+    assert!(before.non_manifold_edges > 0 && before.boundary_edges > 0);
+    let (out, rep) = repair(&m, &RepairOptions::default()).unwrap();
+    assert_clean(&out);
+    let s = mesh_stats(&out).unwrap();
+    assert_eq!(s.boundary_edges, 0, "{rep:?}");
+    assert_eq!(rep.holes_too_large, 0);
+    assert!(s.volume > 0.0, "outward");
+    // Input vertices stay on the output surface.
+    let bvh = TriangleBvh::new(&out);
+    let diag = m.bbox().diagonal();
+    let mut d: Vec<f64> = m
+        .positions
+        .iter()
+        .map(|p| bvh.closest(*p).unwrap().distance_squared.sqrt())
+        .collect();
+    d.sort_by(f64::total_cmp);
+    assert!(
+        d[d.len() * 99 / 100] < 1e-9 * diag,
+        "p99 {}",
+        d[d.len() * 99 / 100]
+    );
+    assert!(
+        d[d.len() - 1] < 0.01 * diag,
+        "max {}",
+        d[d.len() - 1] / diag
+    );
+}
+
+#[test]
+fn sceaux_facade_keeps_its_outer_boundary() {
+    let Some(m) = real("buildings/sceaux_castle_mesh_refine.ply") else {
+        return;
+    };
+    let before = mesh_stats(&m).unwrap();
+    let (out, rep) = repair(&m, &RepairOptions::default()).unwrap();
+    assert_clean(&out);
+    assert!(rep.outer_boundaries_kept >= 1);
+    let s = mesh_stats(&out).unwrap();
+    assert!(
+        s.boundary_edges as f64 >= 0.9 * before.boundary_edges as f64,
+        "{} vs {}",
+        s.boundary_edges,
+        before.boundary_edges
+    );
+    assert!(out.face_count() as f64 > 0.99 * m.face_count() as f64);
+}
