@@ -207,8 +207,13 @@ pub fn build(surfaces: &[NurbsSurface], tol: f64) -> Result<Topology, TopologyEr
     let mut edges: Vec<Edge> = Vec::new();
     let mut by_ends: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
     let mut faces = Vec::with_capacity(surfaces.len());
-    for (si, s) in surfaces.iter().enumerate() {
-        let curves = boundary_curves(s).map_err(|source| TopologyError::Nurbs {
+    // Boundary curves in parallel (each depends on its surface only); welding stays serial, in input order.
+    let all_curves: Vec<_> = {
+        use rayon::prelude::*;
+        surfaces.par_iter().map(boundary_curves).collect()
+    };
+    for (si, curves) in all_curves.into_iter().enumerate() {
+        let curves = curves.map_err(|source| TopologyError::Nurbs {
             surface: si,
             source,
         })?;
@@ -399,9 +404,9 @@ fn spans(knots: &[f64], lo: f64, hi: f64) -> Vec<f64> {
     v
 }
 
-/// `∫∫ g(S, S_u x S_v) du dv` over the domain by 12-point Gauss–Legendre per knot span pair.
-fn integrate(s: &NurbsSurface, g: impl Fn(DVec3, DVec3) -> f64) -> f64 {
-    let gl = gauss_legendre(12);
+/// `∫∫ g(S, S_u x S_v) du dv` over the domain by `n`-point Gauss–Legendre per knot span pair.
+fn integrate(s: &NurbsSurface, n: usize, g: impl Fn(DVec3, DVec3) -> f64) -> f64 {
+    let gl = gauss_legendre(n);
     let (u0, u1) = s.domain_u();
     let (v0, v1) = s.domain_v();
     let bu = spans(s.knots_u(), u0, u1);
@@ -425,13 +430,32 @@ fn integrate(s: &NurbsSurface, g: impl Fn(DVec3, DVec3) -> f64) -> f64 {
 }
 
 /// `1/3 ∫∫ S · (S_u x S_v) du dv`: the patch's contribution to the enclosed volume (divergence theorem).
+/// For polynomial patches the integrand has degree `3p - 1` per direction, so `ceil(3p / 2)` points per span are
+/// exact; rational patches get 12.
 pub fn volume_integral(s: &NurbsSurface) -> f64 {
-    integrate(s, |p, n| p.dot(n)) / 3.0
+    let n = if s.is_rational() {
+        12
+    } else {
+        (3 * s.degree_u().max(s.degree_v())).div_ceil(2).max(1)
+    };
+    integrate(s, n, |p, n| p.dot(n)) / 3.0
 }
 
-/// Surface area of a patch.
+/// Surface area of a patch (`max(p, q) + 3` points per span; 12 for rational patches).
 pub fn area(s: &NurbsSurface) -> f64 {
-    integrate(s, |_, n| n.length())
+    let n = if s.is_rational() {
+        12
+    } else {
+        s.degree_u().max(s.degree_v()) + 3
+    };
+    integrate(s, n, |_, n| n.length())
+}
+
+/// Total area of many patches, in parallel, summed in input order.
+pub fn total_area(surfaces: &[NurbsSurface]) -> f64 {
+    use rayon::prelude::*;
+    let a: Vec<f64> = surfaces.par_iter().map(area).collect();
+    a.iter().sum()
 }
 
 #[cfg(test)]

@@ -508,7 +508,7 @@ fn prepare(
         if t.shells.iter().all(|s| s.closed) {
             volume = Some(t.volume(&e.body.surfaces));
         }
-        area += e.body.surfaces.iter().map(brep::area).sum::<f64>();
+        area += brep::total_area(&e.body.surfaces);
         topo = Some(t);
     }
     let mut mesh_faces = 0;
@@ -1280,5 +1280,143 @@ pub fn export_ifc(path: &Path, model: &BimModel, opts: &IfcOptions) -> Result<If
             path: path.to_path_buf(),
             source: std::io::Error::other("no report"),
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    fn model(mesh: Mesh) -> BimModel {
+        BimModel {
+            project: "P".into(),
+            site: "S".into(),
+            building: "B".into(),
+            storey: "G".into(),
+            elements: vec![
+                BimElement {
+                    name: "wall".into(),
+                    class: IfcClass::Wall,
+                    predefined_type: Some("solidwall".into()),
+                    body: Body {
+                        surfaces: shapes::box_patches(DVec3::ZERO, DVec3::new(2.0, 0.5, 3.0), 3),
+                        mesh: None,
+                    },
+                    material: None,
+                    psets: vec![(
+                        "Pset_WallCommon".into(),
+                        vec![("IsExternal".into(), PropValue::Bool(true))],
+                    )],
+                    catalogue: None,
+                },
+                BimElement {
+                    name: "altar".into(),
+                    class: IfcClass::Furniture,
+                    predefined_type: Some("altar".into()),
+                    body: Body {
+                        surfaces: vec![],
+                        mesh: Some(mesh),
+                    },
+                    material: None,
+                    psets: vec![],
+                    catalogue: Some(CatalogueLink {
+                        url: "https://example.org/r/1".into(),
+                        identifier: "R1".into(),
+                        name: "Record".into(),
+                    }),
+                },
+            ],
+        }
+    }
+
+    fn quad() -> Mesh {
+        let p = vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
+        Mesh::from_quads(p, &[[0, 1, 2, 3]])
+    }
+
+    fn write(m: &BimModel) -> Result<(String, IfcReport), IfcError> {
+        let mut buf = Vec::new();
+        let r = write_ifc(&mut buf, m, &IfcOptions::default())?;
+        Ok((String::from_utf8(buf).unwrap_or_default(), r))
+    }
+
+    #[test]
+    fn entity_counts_and_structure() {
+        let (s, r) = write(&model(quad())).unwrap_or_else(|e| panic!("{e}"));
+        let count = |pat: &str| s.matches(pat).count();
+        assert!(s.contains("FILE_SCHEMA(('IFC4'));"));
+        assert_eq!(count("=IFCPROJECT("), 1);
+        assert_eq!(count("=IFCRELAGGREGATES("), 3);
+        assert_eq!(count("=IFCRELCONTAINEDINSPATIALSTRUCTURE("), 1);
+        assert_eq!(count("=IFCADVANCEDFACE("), 6);
+        assert_eq!(count("=IFCEDGECURVE("), 12);
+        assert_eq!(count("=IFCVERTEXPOINT("), 8);
+        assert_eq!(count("=IFCADVANCEDBREP("), 1);
+        assert_eq!(count("=IFCBSPLINESURFACEWITHKNOTS("), 6);
+        assert_eq!(count("=IFCTRIANGULATEDFACESET("), 1, "the NURBS fallback");
+        assert_eq!(count("=IFCPOLYGONALFACESET("), 1, "the quad stays a quad");
+        assert_eq!(count("=IFCINDEXEDPOLYGONALFACE((1,2,3,4))"), 1);
+        assert_eq!(count("'Body-FallBack','Tessellation'"), 1);
+        assert_eq!(
+            count("=IFCLIBRARYREFERENCE('https://example.org/r/1','R1','Record',$,$,$);"),
+            1
+        );
+        // Known predefined types are upper-cased, unknown ones become USERDEFINED with an ObjectType.
+        assert!(s.contains("'wall',$,$,#"));
+        assert!(s.contains(",.SOLIDWALL.);"));
+        assert!(s.contains("'altar',$,'altar',#"));
+        assert!(s.contains(",$,.USERDEFINED.);"));
+        assert_eq!(
+            r.elements[0].volume.map(|v| (v - 3.0).abs() < 1e-12),
+            Some(true)
+        );
+        assert_eq!(r.elements[1].volume, None, "an open mesh has no volume");
+        assert!((r.elements[1].area - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn global_ids_are_deterministic_and_name_based() {
+        let (a, ra) = write(&model(quad())).unwrap_or_else(|e| panic!("{e}"));
+        let (b, _) = write(&model(quad())).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(a, b);
+        assert_eq!(
+            ra.elements[0].global_id,
+            global_id("P", "element/IFCWALL/wall")
+        );
+        // Removing the first element keeps the second element's GlobalId.
+        let mut m = model(quad());
+        m.elements.remove(0);
+        let (_, rm) = write(&m).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(rm.elements[0].global_id, ra.elements[1].global_id);
+        // Two elements of the same class and name get distinct ids.
+        let mut m = model(quad());
+        m.elements.push(m.elements[1].clone());
+        let (_, r2) = write(&m).unwrap_or_else(|e| panic!("{e}"));
+        assert_ne!(r2.elements[1].global_id, r2.elements[2].global_id);
+    }
+
+    #[test]
+    fn bad_meshes_are_errors_not_panics() {
+        let mut m = quad();
+        m.positions[2].x = f64::NAN;
+        assert!(matches!(
+            write(&model(m)),
+            Err(IfcError::Mesh { element: 1, .. })
+        ));
+        let mut m = quad();
+        m.faces = montedoro_geom::Faces::from_triangles(&[[0, 1, 9]]);
+        assert!(matches!(
+            write(&model(m)),
+            Err(IfcError::Mesh { element: 1, .. })
+        ));
+        let mut bad = model(quad());
+        bad.elements[0].psets[0]
+            .1
+            .push(("X".into(), PropValue::Real(f64::INFINITY)));
+        assert!(matches!(
+            write(&bad),
+            Err(IfcError::P21(P21Error::NonFinite { .. }))
+        ));
     }
 }

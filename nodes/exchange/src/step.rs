@@ -378,13 +378,7 @@ pub fn write_step<W: Write>(
                     open_edges: t.open_edges,
                 });
             }
-            let area: f64 = o
-                .surfaces
-                .iter()
-                .map(brep::area)
-                .collect::<Vec<_>>()
-                .iter()
-                .sum();
+            let area = brep::total_area(&o.surfaces);
             Ok((t, area))
         })
         .collect();
