@@ -652,9 +652,9 @@ pub mod serde_mirror {
         /// Inputs.
         #[serde(default)]
         pub inputs: BTreeMap<String, ron::Value>,
-        /// Editor position.
+        /// Editor position (absent: `(0, 0)`).
         #[serde(default)]
-        pub position: Option<(f64, f64)>,
+        pub position: (f64, f64),
     }
 }
 
