@@ -8,3 +8,10 @@ pub use slice::{
     SliceError, SliceOptions, select_from_sections, select_profiles, slice_cloud,
     slice_with_planes,
 };
+pub mod loft;
+
+pub use loft::{
+    ExtrudeSpan, Loft, LoftError, LoftOptions, PlanarFace, Surface, box_solid, cap_planar,
+    extrude_curve, extrude_polyline, loft_curves, loft_point_sections, loft_profiles,
+    solid_from_profile,
+};
