@@ -1,6 +1,7 @@
 //! Montedoro's node types: thin files that declare ports and parameters and call algorithms in
 //! `montedoro-geom` (and siblings). [`registry`] is the one ordered list of every node type.
 
+pub mod bim_values;
 pub mod nodes;
 pub mod values;
 
@@ -27,19 +28,26 @@ pub fn node_types() -> Vec<Arc<dyn NodeType>> {
         transform::mesh_node(),
         merge::mesh_node(),
         crop::mesh_node(),
+        decimate::node(),
+        repair::node(),
+        // Surface and BIM
+        surface_to_mesh::node(),
+        assign_material::node(),
         // Validation
         mesh_stats::node(),
         c2m::node(),
         // Output
         save_point_cloud::node(),
         save_mesh::node(),
+        export_ifc::node(),
+        export_step::node(),
     ]
 }
 
 /// Every node type and value codec, in menu order: the engine's generic nodes first.
 pub fn registry() -> Registry {
     let mut r = Registry::with_builtins();
-    for c in values::codecs() {
+    for c in values::codecs().into_iter().chain(bim_values::codecs()) {
         r.add_codec(c);
     }
     for t in node_types() {

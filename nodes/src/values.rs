@@ -112,12 +112,27 @@ pub fn codecs() -> Vec<ValueCodec> {
     vec![
         ValueCodec {
             data_type: POINT_CLOUD,
-            decode: |b| decode_cloud(b).map(|c| Arc::new(CloudValue(c)) as ValueRef).map_err(|e| e.to_string()),
+            decode: |b| {
+                decode_cloud(b)
+                    .map(|c| Arc::new(CloudValue(c)) as ValueRef)
+                    .map_err(|e| e.to_string())
+            },
         },
-        ValueCodec { data_type: MESH, decode: |b| decode_mesh(b).map(|m| Arc::new(MeshValue(m)) as ValueRef).map_err(|e| e.to_string()) },
+        ValueCodec {
+            data_type: MESH,
+            decode: |b| {
+                decode_mesh(b)
+                    .map(|m| Arc::new(MeshValue(m)) as ValueRef)
+                    .map_err(|e| e.to_string())
+            },
+        },
         ValueCodec {
             data_type: REPORT,
-            decode: |b| serde_json::from_slice(b).map(|v| Arc::new(ReportValue(v)) as ValueRef).map_err(|e| e.to_string()),
+            decode: |b| {
+                serde_json::from_slice(b)
+                    .map(|v| Arc::new(ReportValue(v)) as ValueRef)
+                    .map_err(|e| e.to_string())
+            },
         },
     ]
 }

@@ -25,21 +25,46 @@ enum Region {
 
 fn region(p: &Params, origin: DVec3) -> Result<Region, NodeError> {
     if p.str("region") == "plane" {
-        let pl = Plane::new(DVec3::from(p.vec3("origin")) - origin, DVec3::from(p.vec3("normal"))).ok_or_else(|| NodeError::Input("the plane normal is zero".into()))?;
-        Ok(Region::Plane(pl, if p.bool("keep_negative") { PlaneSide::Negative } else { PlaneSide::Positive }))
+        let pl = Plane::new(
+            DVec3::from(p.vec3("origin")) - origin,
+            DVec3::from(p.vec3("normal")),
+        )
+        .ok_or_else(|| NodeError::Input("the plane normal is zero".into()))?;
+        Ok(Region::Plane(
+            pl,
+            if p.bool("keep_negative") {
+                PlaneSide::Negative
+            } else {
+                PlaneSide::Positive
+            },
+        ))
     } else {
         let (a, b) = (DVec3::from(p.vec3("min")), DVec3::from(p.vec3("max")));
         if a.cmpgt(b).any() {
             return Err(NodeError::Input(format!("box min {a:?} exceeds max {b:?}")));
         }
-        Ok(Region::Box(Aabb::new(a - origin, b - origin), if p.str("keep") == "outside" { BoxSide::Outside } else { BoxSide::Inside }))
+        Ok(Region::Box(
+            Aabb::new(a - origin, b - origin),
+            if p.str("keep") == "outside" {
+                BoxSide::Outside
+            } else {
+                BoxSide::Inside
+            },
+        ))
     }
 }
 
 /// CropCloud.
 pub fn cloud_node() -> Arc<dyn NodeType> {
     FnNode::new(
-        params(NodeSpec::new("CropCloud", 1).name("Crop cloud").category("Cloud").doc("Keeps the points in a box or on one side of a plane.").input("cloud", POINT_CLOUD, "The cloud.").output("cloud", POINT_CLOUD, "The kept points.")),
+        params(
+            NodeSpec::new("CropCloud", 1)
+                .name("Crop cloud")
+                .category("Cloud")
+                .doc("Keeps the points in a box or on one side of a plane.")
+                .input("cloud", POINT_CLOUD, "The cloud.")
+                .output("cloud", POINT_CLOUD, "The kept points."),
+        ),
         |_, i, p| {
             let c = &i.get::<CloudValue>("cloud")?.0;
             let out = match region(p, c.origin)? {

@@ -30,11 +30,17 @@ pub fn mesh_node() -> Arc<dyn NodeType> {
         NodeSpec::new("MergeMeshes", 1)
             .name("Merge meshes")
             .category("Mesh")
-            .doc("Concatenates meshes in connection order; face groups are kept and merged by name.")
+            .doc(
+                "Concatenates meshes in connection order; face groups are kept and merged by name.",
+            )
             .multi_input("meshes", MESH, "Meshes to merge.")
             .output("mesh", MESH, "The merged mesh."),
         |_, i, _| {
-            let meshes: Vec<_> = i.all::<MeshValue>("meshes")?.into_iter().map(|m| &m.0).collect();
+            let meshes: Vec<_> = i
+                .all::<MeshValue>("meshes")?
+                .into_iter()
+                .map(|m| &m.0)
+                .collect();
             let m = merge_meshes(&meshes).map_err(|e| NodeError::Input(e.to_string()))?;
             Ok(Outputs::new().with("mesh", MeshValue(m)))
         },

@@ -1,14 +1,20 @@
 //! One file per node type (or per closely related pair).
 
+pub mod assign_material;
 pub mod c2m;
 pub mod cloud_filters;
 pub mod crop;
+pub mod decimate;
+pub mod export_ifc;
+pub mod export_step;
 pub mod load_mesh;
 pub mod load_point_cloud;
 pub mod merge;
 pub mod mesh_stats;
+pub mod repair;
 pub mod save_mesh;
 pub mod save_point_cloud;
+pub mod surface_to_mesh;
 pub mod synthetic_church;
 pub mod synthetic_statue;
 pub mod transform;

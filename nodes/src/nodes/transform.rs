@@ -7,11 +7,39 @@ use montedoro_geom::{DMat4, DQuat, DVec3};
 use std::sync::Arc;
 
 fn params(spec: NodeSpec) -> NodeSpec {
-    spec.param(ParamSpec::choice("mode", &["trs", "matrix"], "trs", "`trs`: scale, then rotate, then translate; `matrix`: the 4×4 `matrix`. Default trs."))
-        .param(ParamSpec::floats("translation", &[0.0, 0.0, 0.0], Some(3), "Translation in metres (x, y, z). Default 0."))
-        .param(ParamSpec::floats("rotation", &[0.0, 0.0, 0.0, 1.0], Some(4), "Rotation quaternion (x, y, z, w), normalised; default identity."))
-        .param(ParamSpec::float("scale", 1.0, 1e-9, 1e9, "Uniform scale. Default 1."))
-        .param(ParamSpec::floats("matrix", &[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0], Some(16), "Row-major 4×4 affine matrix (mode `matrix`). Default identity."))
+    spec.param(ParamSpec::choice(
+        "mode",
+        &["trs", "matrix"],
+        "trs",
+        "`trs`: scale, then rotate, then translate; `matrix`: the 4×4 `matrix`. Default trs.",
+    ))
+    .param(ParamSpec::floats(
+        "translation",
+        &[0.0, 0.0, 0.0],
+        Some(3),
+        "Translation in metres (x, y, z). Default 0.",
+    ))
+    .param(ParamSpec::floats(
+        "rotation",
+        &[0.0, 0.0, 0.0, 1.0],
+        Some(4),
+        "Rotation quaternion (x, y, z, w), normalised; default identity.",
+    ))
+    .param(ParamSpec::float(
+        "scale",
+        1.0,
+        1e-9,
+        1e9,
+        "Uniform scale. Default 1.",
+    ))
+    .param(ParamSpec::floats(
+        "matrix",
+        &[
+            1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ],
+        Some(16),
+        "Row-major 4×4 affine matrix (mode `matrix`). Default identity.",
+    ))
 }
 
 /// The matrix the parameters describe.
@@ -32,7 +60,11 @@ fn matrix(p: &Params) -> Result<DMat4, NodeError> {
     if q.length() < 1e-12 {
         return Err(NodeError::Input("rotation quaternion is zero".into()));
     }
-    Ok(DMat4::from_scale_rotation_translation(DVec3::splat(p.f64("scale")), q.normalize(), DVec3::from(t)))
+    Ok(DMat4::from_scale_rotation_translation(
+        DVec3::splat(p.f64("scale")),
+        q.normalize(),
+        DVec3::from(t),
+    ))
 }
 
 /// TransformCloud.
