@@ -277,6 +277,11 @@ fn print_report(report: &RunReport, quiet: bool) {
                     }
                 );
             }
+            if let Some(serde_json::Value::String(t)) = n.metrics.get("table") {
+                for line in t.lines() {
+                    println!("           {line}");
+                }
+            }
             for f in &n.files_written {
                 println!("           wrote {f}");
             }

@@ -33,7 +33,11 @@ pub fn node() -> Arc<dyn NodeType> {
             };
             ctx.progress(0.0, "building BVH and querying");
             let r = cloud_to_mesh(cloud, mesh, &opts).map_err(|e| NodeError::Input(e.to_string()))?;
-            let stats = serde_json::json!({ "signed": r.stats, "unsigned": r.unsigned_stats });
+            let quads = mesh.faces.iter().filter(|f| f.len() == 4).count();
+            let stats = serde_json::json!({
+                "signed": r.stats, "unsigned": r.unsigned_stats,
+                "mesh": { "faces": mesh.face_count(), "quads": quads, "vertices": mesh.vertex_count() },
+            });
             ctx.metric("c2m", stats.clone());
             let hist = p.str("histogram");
             if !hist.is_empty() {

@@ -2,6 +2,7 @@
 
 pub mod assign_material;
 pub mod c2m;
+pub mod c2m_table;
 pub mod cloud_filters;
 pub mod crop;
 pub mod decimate;
