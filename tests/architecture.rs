@@ -7,17 +7,26 @@ fn architecture_names_every_member_and_top_level_folder() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let doc = std::fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap();
     let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
-    let members_line = manifest.lines().find(|l| l.trim_start().starts_with("members")).unwrap();
+    let members_line = manifest
+        .lines()
+        .find(|l| l.trim_start().starts_with("members"))
+        .unwrap();
     let members: Vec<&str> = members_line.split('"').skip(1).step_by(2).collect();
     assert!(members.len() >= 4);
     for m in members {
-        assert!(doc.contains(&format!("`{m}/`")), "ARCHITECTURE.md does not describe workspace member `{m}/`");
+        assert!(
+            doc.contains(&format!("`{m}/`")),
+            "ARCHITECTURE.md does not describe workspace member `{m}/`"
+        );
     }
     for e in std::fs::read_dir(root).unwrap().flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let ignored = name.starts_with('.') && name != ".ci" || name == "target";
         if e.path().is_dir() && !ignored {
-            assert!(doc.contains(&format!("`{name}/`")), "ARCHITECTURE.md does not describe top-level folder `{name}/`");
+            assert!(
+                doc.contains(&format!("`{name}/`")),
+                "ARCHITECTURE.md does not describe top-level folder `{name}/`"
+            );
         }
     }
 }
@@ -44,5 +53,8 @@ fn every_rust_file_says_what_it_is_for() {
         }
     }
     missing.sort();
-    assert!(missing.is_empty(), "files without a leading //! line: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "files without a leading //! line: {missing:?}"
+    );
 }

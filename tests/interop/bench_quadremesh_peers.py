@@ -1,7 +1,7 @@
 """Peer benchmark for QuadRemesh: on the real meshes in ../shared/data, runs Instant Meshes
 (pyinstantmeshes, pure quad, deterministic) and then our quadremesh_cli example at the face count
 Instant Meshes produced, and measures both outputs with the same code: share of quads, share of
-valence-4 interior vertices, mean distance of the output vertices to the input and the symmetric
+valence-4 interior vertices, folded faces (normal against the input's), mean distance of the output vertices to the input and the symmetric
 max (Hausdorff) distance, both as a fraction of the input's bbox diagonal, boundary edges,
 non-manifold edges and vertices, orientation, and time. Prints one table with both tools.
 
@@ -122,9 +122,19 @@ def distances(vin, fin, vout, fout):
         s.add_triangles(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32)))
         return s
 
-    d_out = scene(vin, fin).compute_distance(o3d.core.Tensor(vout.astype(np.float32))).numpy()
+    s_in = scene(vin, fin)
+    d_out = s_in.compute_distance(o3d.core.Tensor(vout.astype(np.float32))).numpy()
     d_in = scene(vout, tris_out).compute_distance(o3d.core.Tensor(vin.astype(np.float32))).numpy()
-    return float(d_out.mean()) / diag, float(max(d_out.max(), d_in.max())) / diag
+    # Folded faces: normal opposite to the input triangle closest to the face centre.
+    centres = np.asarray([vout[f].mean(0) for f in fout], np.float32)
+    tid = s_in.compute_closest_points(o3d.core.Tensor(centres))["primitive_ids"].numpy()
+    fn_in = np.cross(vin[fin[:, 1]] - vin[fin[:, 0]], vin[fin[:, 2]] - vin[fin[:, 0]])
+    folded = 0
+    for f, t in zip(fout, tid):
+        p = vout[f]
+        n = sum(np.cross(p[k], p[(k + 1) % len(f)]) for k in range(len(f)))
+        folded += int(np.dot(n, fn_in[t]) <= 0)
+    return float(d_out.mean()) / diag, float(max(d_out.max(), d_in.max())) / diag, folded
 
 
 def write_obj(path, v, f):
@@ -175,7 +185,7 @@ def main():
     except ImportError:
         have_im = False
         print("pyinstantmeshes not installed: only our numbers are shown")
-    hdr = f"{'mesh':15} {'tool':14} {'faces':>7} {'quad%':>7} {'val4%':>7} {'mean d':>9} {'max d':>9} {'holes':>6} {'nm e/v':>7} {'orient':>6} {'time s':>7}"
+    hdr = f"{'mesh':15} {'tool':14} {'faces':>7} {'quad%':>7} {'val4%':>7} {'mean d':>9} {'max d':>9} {'holes':>6} {'nm e/v':>7} {'orient':>6} {'folds':>5} {'time s':>7}"
     print(hdr)
     print("-" * len(hdr))
     worse = []
@@ -195,12 +205,12 @@ def main():
             stats = {}
             for tool, (v, f, secs) in rows.items():
                 t = topology(f, len(v))
-                mean_d, max_d = distances(vin, fin, v, f)
+                mean_d, max_d, folded = distances(vin, fin, v, f)
                 stats[tool] = (t, mean_d, max_d, secs)
                 print(
                     f"{name:15} {tool:14} {t['faces']:7d} {100 * t['quad_share']:7.2f} {100 * t['v4_share']:7.2f} "
                     f"{mean_d:9.2e} {max_d:9.2e} {t['boundary']:6d} {t['nm_edges']:3d}/{t['nm_verts']:<3d} "
-                    f"{'yes' if t['oriented'] else 'NO':>6} {secs:7.2f}"
+                    f"{'yes' if t['oriented'] else 'NO':>6} {folded:5d} {secs:7.2f}"
                 )
             if "instant-meshes" in stats:
                 (to, mo, xo, so), (ti, mi, xi, si) = stats["montedoro"], stats["instant-meshes"]

@@ -2,7 +2,7 @@
 pub mod crop;
 pub mod merge;
 pub mod mesh_stats;
-pub mod transform;
-pub mod voxel;
 pub mod normals;
 pub mod outliers;
+pub mod transform;
+pub mod voxel;
