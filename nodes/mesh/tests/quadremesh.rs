@@ -8,6 +8,7 @@ use montedoro_geom::Mesh;
 use montedoro_geom::codec::encode_mesh;
 use montedoro_geom::ops::mesh_stats::{MeshStats, mesh_stats};
 use montedoro_geom::rng::Rng;
+use montedoro_geom::spatial::TriangleBvh;
 use montedoro_geom::synthetic::shapes::{box_mesh, torus, uv_sphere};
 use montedoro_mesh::quadremesh::{QuadRemeshError, QuadRemeshOptions, quad_remesh};
 use proptest::prelude::*;
@@ -43,6 +44,33 @@ fn check_sound(input: &Mesh, out: &Mesh, target: usize, tol: f64) -> MeshStats {
     } else {
         assert_eq!(so.boundary_loops, si.boundary_loops, "boundary loops");
     }
+    // No flipped face: each face's normal agrees with the input's normal where it lies.
+    let bvh = TriangleBvh::new(input);
+    let mut flipped = 0;
+    for f in out.faces.iter() {
+        let p: Vec<DVec3> = f.iter().map(|&i| out.positions[i as usize]).collect();
+        let mut n = DVec3::ZERO;
+        for k in 0..p.len() {
+            n += p[k].cross(p[(k + 1) % p.len()]);
+        }
+        let c = p.iter().sum::<DVec3>() / p.len() as f64;
+        // The input's area-weighted normal under the face (noise-proof), else the closest one.
+        let r = p.iter().map(|q| q.distance(c)).fold(0.0, f64::max);
+        // Only triangles facing the closest one's side: not the far side of a thin part.
+        let n0 = bvh.triangle_normal(bvh.closest(c).expect("closest").triangle);
+        let mut sn = n0;
+        for t in bvh.triangles_within(c, r) {
+            let [a, b, d] = bvh.triangle(t).expect("triangle");
+            let nt = (b - a).cross(d - a);
+            if nt.dot(n0) > 0.0 {
+                sn += nt;
+            }
+        }
+        if n.dot(sn) <= 0.0 {
+            flipped += 1;
+        }
+    }
+    assert_eq!(flipped, 0, "flipped faces");
     let off = (so.faces as f64 - target as f64).abs() / target as f64;
     assert!(off <= tol, "{} faces for target {target}", so.faces);
     so

@@ -7,18 +7,22 @@
 //!    `crease_angle_deg`, keeping only crease chains long enough to be real), and a target edge
 //!    length per input vertex from the target face count, the area and — with `adaptive > 0` —
 //!    the curvature.
-//! 2. **Remesh**: an isotropic remesh of the input at that length (split long edges, collapse
-//!    short ones with link-condition and normal checks, flip towards valence 6, tangential
-//!    relaxation with projection onto the input). Features are kept as edge chains; corners are
-//!    never moved.
+//! 2. **Remesh**: a remesh of the input at that length (split long edges, collapse short ones
+//!    with link-condition, normal and surface-deviation checks, flip towards valence 6,
+//!    tangential relaxation with projection onto the input). From the second round on, lengths
+//!    are measured in the L∞ norm of the orientation field and the relaxation pulls each vertex
+//!    to the square lattice its neighbours predict, so that pairs of triangles approach
+//!    field-aligned squares. Features are kept as edge chains; corners are never moved.
 //! 3. **Orientation field**: a 4-RoSy field on the working mesh (breadth-first initialisation,
 //!    Gauss–Seidel smoothing), held to feature tangents and pulled to principal curvature
 //!    directions where curvature is anisotropic.
 //! 4. **Extraction**: triangles are paired into quads whose sides follow the field (greedy by
-//!    score, then augmenting paths). With `pure_quad` every face is then split once,
-//!    Catmull–Clark style (a quad into four, a left-over triangle into three), so the output is
-//!    100 % quads; otherwise the paired mesh is the quad-dominant output. The working density is
-//!    recalibrated until the final count is within [`FACE_COUNT_TOLERANCE`] of the target.
+//!    score, then augmenting paths); edge rotations between quads then bring valences towards 4
+//!    and adjacent left-over triangles are merged. With `pure_quad` every face is then split
+//!    once, Catmull–Clark style (a quad into four, a left-over triangle into three), so the
+//!    output is 100 % quads; otherwise the paired mesh is the quad-dominant output. The working
+//!    density is recalibrated until the final count is within [`FACE_COUNT_TOLERANCE`] of the
+//!    target.
 //! 5. **Relax**: output vertices are relaxed tangentially and projected onto the input.
 //!
 //! Guarantees, by construction (every local operation preserves them) and checked by the tests:
@@ -31,6 +35,7 @@
 //! guarantees hold on every input (see [`Method`]).
 
 mod field;
+mod optimize;
 mod pairing;
 mod work;
 
@@ -69,6 +74,11 @@ pub struct QuadRemeshOptions {
     pub remesh_iterations: usize,
     /// Tangential relaxation passes on the output. Default 3.
     pub relax_iterations: usize,
+    /// Passes of valence-improving edge rotations on the quad-dominant mesh. Default 4.
+    pub valence_passes: usize,
+    /// Remesh the working triangulation towards the orientation field's square lattice
+    /// (sides and diagonals), so that pairs of triangles form squares. Default `true`.
+    pub lattice_remesh: bool,
     /// Seed of the field's initial direction where nothing else fixes it. Default 0.
     pub seed: u64,
 }
@@ -83,6 +93,8 @@ impl Default for QuadRemeshOptions {
             smoothing_iterations: 30,
             remesh_iterations: 6,
             relax_iterations: 3,
+            valence_passes: 4,
+            lattice_remesh: true,
             seed: 0,
         }
     }
@@ -136,7 +148,7 @@ pub struct QuadRemeshReport {
     pub feature_edges: usize,
     /// Triangles of the final working triangulation.
     pub working_triangles: usize,
-    /// Working triangles that found no partner.
+    /// Triangles left in the quad-dominant mesh after pairing and merging.
     pub unpaired_triangles: usize,
     /// Calibration rounds used to meet the face count.
     pub calibration_rounds: usize,
@@ -483,6 +495,130 @@ fn relax_polys(poly: &mut Poly, surface: &Surface<'_>, iterations: usize) {
     }
 }
 
+/// Area-weighted normal of the input within `r` of `c`, over the triangles facing the same
+/// side as the closest one (so the far side of a thin part does not count).
+fn surface_normal_near(bvh: &TriangleBvh, c: DVec3, r: f64) -> DVec3 {
+    let Some(hit) = bvh.closest(c) else {
+        return DVec3::ZERO;
+    };
+    let n0 = bvh.triangle_normal(hit.triangle);
+    let mut n = DVec3::ZERO;
+    for t in bvh.triangles_within(c, r) {
+        if let Some([a, b, d]) = bvh.triangle(t) {
+            let nt = (b - a).cross(d - a);
+            if nt.dot(n0) > 0.0 {
+                n += nt;
+            }
+        }
+    }
+    if n == DVec3::ZERO { n0 } else { n }
+}
+
+/// Faces whose normal opposes the input surface beneath them.
+fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
+    let faces: Vec<&[u32]> = poly.faces.iter().collect();
+    faces
+        .par_iter()
+        .enumerate()
+        .filter_map(|(fi, f)| {
+            let c = f.iter().map(|&v| poly.pos[v as usize]).sum::<DVec3>() / f.len() as f64;
+            let r = f
+                .iter()
+                .map(|&v| poly.pos[v as usize].distance(c))
+                .fold(0.0, f64::max);
+            let n = newell(&poly.pos, f);
+            (n.dot(surface_normal_near(bvh, c, r)) <= 0.0).then_some(fi)
+        })
+        .collect()
+}
+
+/// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
+/// opposes the surface, a few rounds at most.
+fn untangle(poly: &mut Poly, surface: &Surface<'_>) {
+    let n = poly.pos.len();
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for f in poly.faces.iter() {
+        for i in 0..f.len() {
+            let (a, b) = (f[i], f[(i + 1) % f.len()]);
+            nbrs[a as usize].push(b);
+            nbrs[b as usize].push(a);
+        }
+    }
+    for l in nbrs.iter_mut() {
+        l.sort_unstable();
+        l.dedup();
+    }
+    for round in 0..10 {
+        let bad = folded_faces(poly, surface.bvh);
+        if bad.is_empty() {
+            break;
+        }
+        let mut verts: Vec<u32> = bad
+            .iter()
+            .flat_map(|&f| poly.faces.face(f).to_vec())
+            .collect();
+        // Widen the smoothed region in later rounds.
+        for _ in 0..round / 3 {
+            let extra: Vec<u32> = verts
+                .iter()
+                .flat_map(|&v| nbrs[v as usize].clone())
+                .collect();
+            verts.extend(extra);
+        }
+        verts.sort_unstable();
+        verts.dedup();
+        let moved: Vec<(u32, DVec3)> = verts
+            .iter()
+            .filter(|&&v| {
+                // Feature vertices join in the later rounds, corners last: a fold is worse
+                // than a feature point moved along the surface.
+                let c = poly.class[v as usize];
+                let allowed = c == SMOOTH || (c == FEATURE && round >= 3) || round >= 5;
+                allowed && !nbrs[v as usize].is_empty()
+            })
+            .map(|&v| {
+                let nb = &nbrs[v as usize];
+                let c = nb.iter().map(|&w| poly.pos[w as usize]).sum::<DVec3>() / nb.len() as f64;
+                (v, surface.project(c).0)
+            })
+            .collect();
+        for (v, p) in moved {
+            poly.pos[v as usize] = p;
+        }
+    }
+}
+
+/// Orientation field on the alive part of the working mesh, indexed like its vertices.
+fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVec3>) {
+    let tris: Vec<[u32; 3]> = work
+        .tris
+        .iter()
+        .zip(&work.face_alive)
+        .filter(|(_, a)| **a)
+        .map(|(t, _)| *t)
+        .collect();
+    let adj = Adjacency::new(work.pos.len(), &tris);
+    let alive: Vec<f64> = work
+        .size
+        .iter()
+        .zip(&work.vert_alive)
+        .filter(|(_, a)| **a)
+        .map(|(s, _)| *s)
+        .collect();
+    let h = alive.iter().sum::<f64>() / alive.len().max(1) as f64;
+    let f = orientation_field(
+        &work.pos,
+        &tris,
+        &work.class,
+        &work.feat,
+        &adj,
+        h,
+        opts.smoothing_iterations.min(10),
+        1.0,
+    );
+    (f.dir, f.normal)
+}
+
 /// Remeshes `mesh` into a (pure or dominant) quad mesh; see the module docs.
 pub fn quad_remesh(
     mesh: &Mesh,
@@ -524,7 +660,12 @@ pub fn quad_remesh(
     // Working triangles per output face: pure quad ≈ 2N + unpaired; dominant ≈ N/2 + unpaired/2.
     let per_face = if opts.pure_quad { 1.0 / 2.05 } else { 1.9 };
     let n_work = (target * per_face).max(4.0);
-    let base = (4.0 * stats.area / (3f64.sqrt() * n_work)).sqrt();
+    // Square lattice: two triangles per square of side L; equilateral: √3/4 L² per triangle.
+    let base = if opts.lattice_remesh {
+        (2.0 * stats.area / n_work).sqrt()
+    } else {
+        (4.0 * stats.area / (3f64.sqrt() * n_work)).sqrt()
+    };
     let (feat, boundary) = features(&inp, opts.crease_angle_deg, 2.0 * base);
     let feature_edges = feat.len();
     let sizes = vertex_sizes(&inp, base, opts.adaptive);
@@ -546,6 +687,7 @@ pub fn quad_remesh(
     times.prepare = t0.elapsed().as_secs_f64();
 
     let mut rounds = 0;
+    let mut unpaired;
     let result = loop {
         rounds += 1;
         let t1 = Instant::now();
@@ -564,6 +706,10 @@ pub fn quad_remesh(
                 opts.remesh_iterations.div_ceil(2)
             };
             for _ in 0..iters {
+                if opts.lattice_remesh {
+                    let (dir, normal) = work_field(&work, opts);
+                    work.set_field(dir, normal);
+                }
                 work.split_long(4.0 / 3.0, 1);
                 work.collapse_short(0.8, 4.0 / 3.0);
                 work.flip_valence();
@@ -594,12 +740,22 @@ pub fn quad_remesh(
         times.field += t2.elapsed().as_secs_f64();
         let t3 = Instant::now();
         let paired = pairing::pair_triangles(&c.pos, &c.tris, &c.feat, &fld);
-        let (q, t) = (paired.quads.len(), paired.tris.len());
+        let mut polys: Vec<Vec<u32>> = paired
+            .quads
+            .iter()
+            .map(|q| q.to_vec())
+            .chain(paired.tris.iter().map(|t| t.to_vec()))
+            .collect();
+        optimize::improve_valence(&c.pos, &mut polys, &c.feat, &c.class, opts.valence_passes);
+        polys.retain(|f| !f.is_empty());
+        let q = polys.iter().filter(|f| f.len() == 4).count();
+        let t = polys.len() - q;
+        unpaired = t;
         let predicted = if opts.pure_quad { 4 * q + 3 * t } else { q + t } as f64;
         times.extract += t3.elapsed().as_secs_f64();
         let off = predicted / target;
         if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.6 || rounds >= 4 {
-            break (c, paired);
+            break (c, polys);
         }
         let ratio = off.sqrt().clamp(0.5, 2.0);
         for s in work.size.iter_mut() {
@@ -609,14 +765,8 @@ pub fn quad_remesh(
             *s *= ratio;
         }
     };
-    let (c, paired) = result;
+    let (c, polys) = result;
     let t3 = Instant::now();
-    let polys: Vec<Vec<u32>> = paired
-        .quads
-        .iter()
-        .map(|q| q.to_vec())
-        .chain(paired.tris.iter().map(|t| t.to_vec()))
-        .collect();
     let mut poly = if opts.pure_quad {
         split_all(&c.pos, &polys, &c.class, &c.feat)
     } else {
@@ -653,6 +803,7 @@ pub fn quad_remesh(
         poly.pos[v as usize] = before[v as usize];
     }
     relax_polys(&mut poly, &surface, opts.relax_iterations);
+    untangle(&mut poly, &surface);
     times.relax = t4.elapsed().as_secs_f64();
 
     let out = Mesh {
@@ -661,7 +812,7 @@ pub fn quad_remesh(
         faces: poly.faces,
         ..Default::default()
     };
-    let report = summarize(&out, feature_edges, &c, &paired, rounds, opts, times);
+    let report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
     Ok((out, report))
 }
 
@@ -669,7 +820,7 @@ fn summarize(
     out: &Mesh,
     feature_edges: usize,
     c: &work::Compact,
-    paired: &pairing::Paired,
+    unpaired: usize,
     rounds: usize,
     opts: &QuadRemeshOptions,
     times: PhaseTimes,
@@ -723,7 +874,7 @@ fn summarize(
         boundary_edges,
         feature_edges,
         working_triangles: c.tris.len(),
-        unpaired_triangles: paired.tris.len(),
+        unpaired_triangles: unpaired,
         calibration_rounds: rounds,
         method: if opts.pure_quad {
             Method::PairedSplit

@@ -5,7 +5,7 @@
 //! manifold and the orientation of the input: collapses check the link condition and normal flips.
 
 use glam::DVec3;
-use montedoro_geom::spatial::TriangleBvh;
+use montedoro_geom::spatial::{TriangleBvh, closest_point_on_triangle};
 use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashSet};
@@ -16,6 +16,12 @@ pub(crate) const SMOOTH: u8 = 0;
 pub(crate) const FEATURE: u8 = 1;
 /// A vertex where feature lines meet or turn sharply: never moves, never removed.
 pub(crate) const CORNER: u8 = 2;
+
+/// Weight of the lattice prediction against the plain centroid in the relaxation.
+const LATTICE_WEIGHT: f64 = 0.7;
+
+/// Largest distance, in target lengths, from a collapsed edge's endpoints to the new faces.
+const MAX_COLLAPSE_DEVIATION: f64 = 0.07;
 
 /// Undirected edge key.
 pub(crate) fn key(a: u32, b: u32) -> (u32, u32) {
@@ -58,6 +64,11 @@ pub(crate) struct WorkMesh {
     pub feat: HashSet<(u32, u32)>,
     /// Target edge length at each vertex.
     pub size: Vec<f64>,
+    /// Orientation field per vertex (zero until [`WorkMesh::set_field`]): lengths are then
+    /// measured in the field's L∞ norm and relaxation snaps to the field's square lattice.
+    pub dir: Vec<DVec3>,
+    /// Unit normals matching `dir`.
+    pub normal: Vec<DVec3>,
 }
 
 impl WorkMesh {
@@ -80,6 +91,8 @@ impl WorkMesh {
             }
         }
         let mut m = Self {
+            dir: vec![DVec3::ZERO; n],
+            normal: vec![DVec3::ZERO; n],
             face_alive: vec![true; tris.len()],
             vert_alive: vf.iter().map(|f| !f.is_empty()).collect(),
             class: vec![SMOOTH; n],
@@ -193,8 +206,28 @@ impl WorkMesh {
         0.5 * (self.size[a as usize] + self.size[b as usize])
     }
 
+    /// Installs an orientation field (one direction and normal per vertex).
+    pub fn set_field(&mut self, dir: Vec<DVec3>, normal: Vec<DVec3>) {
+        self.dir = dir;
+        self.normal = normal;
+    }
+
+    /// Length of `d` at vertex `v`: L∞ in the field's frame where there is a field (so that a
+    /// square's sides and diagonal both measure one lattice step), Euclidean otherwise.
+    fn len_at(&self, v: u32, d: DVec3) -> f64 {
+        let o = self.dir[v as usize];
+        if o == DVec3::ZERO {
+            return d.length();
+        }
+        let t = self.normal[v as usize].cross(o);
+        let n = self.normal[v as usize];
+        d.dot(o).abs().max(d.dot(t).abs()).max(d.dot(n).abs())
+    }
+
     fn ratio(&self, a: u32, b: u32) -> f64 {
-        self.pos[a as usize].distance(self.pos[b as usize]) / self.target(a, b).max(1e-300)
+        let d = self.pos[b as usize] - self.pos[a as usize];
+        let (la, lb) = (self.len_at(a, d), self.len_at(b, d));
+        0.5 * (la + lb) / self.target(a, b).max(1e-300)
     }
 
     fn remove_face_from(&mut self, v: u32, f: u32) {
@@ -214,6 +247,8 @@ impl WorkMesh {
         self.size
             .push(0.5 * (self.size[a as usize] + self.size[b as usize]));
         self.class.push(if fe { FEATURE } else { SMOOTH });
+        self.dir.push(self.dir[a as usize]);
+        self.normal.push(self.normal[a as usize]);
         self.boundary.push(faces.len() == 1);
         self.vert_alive.push(true);
         self.vf.push(Vec::new());
@@ -291,10 +326,12 @@ impl WorkMesh {
         }
         let limit = max_ratio * self.target(a, b);
         for &w in na.iter().chain(nbv.iter()) {
-            if w != a && w != b && self.pos[w as usize].distance(p) > limit {
+            if w != a && w != b && self.len_at(k, self.pos[w as usize] - p) > limit {
                 return None;
             }
         }
+        // Distance of the old endpoints to the new fan: keeps thin tips and ridges.
+        let (mut da, mut db) = (f64::INFINITY, f64::INFINITY);
         for &v in &[a, b] {
             for &f in &self.vf[v as usize] {
                 if faces.as_slice().contains(&f) {
@@ -314,7 +351,18 @@ impl WorkMesh {
                 if ln <= 1e-14 * (limit * limit) || nn.dot(no) <= 0.2 * lo * ln {
                     return None;
                 }
+                let d = |q: DVec3| {
+                    closest_point_on_triangle(q, new[0], new[1], new[2])
+                        .0
+                        .distance(q)
+                };
+                da = da.min(d(pa));
+                db = db.min(d(pb));
             }
+        }
+        let tol = MAX_COLLAPSE_DEVIATION * self.target(a, b);
+        if da.min(pa.distance(p)) > tol || db.min(pb.distance(p)) > tol {
+            return None;
         }
         Some((r, k, p))
     }
@@ -531,7 +579,33 @@ impl WorkMesh {
                     let c =
                         nb.iter().map(|&w| this.pos[w as usize]).sum::<DVec3>() / nb.len() as f64;
                     let n = normals[v];
-                    let d = c - p;
+                    let o = this.dir[v];
+                    let goal = if o == DVec3::ZERO {
+                        c
+                    } else {
+                        // Each neighbour predicts v at the nearest non-zero point of its
+                        // square lattice (sides and diagonals, spacing = target length).
+                        let t = n.cross(o);
+                        let h = this.size[v];
+                        let mut sum = DVec3::ZERO;
+                        for &w in &nb {
+                            let q = this.pos[w as usize];
+                            let d = p - q;
+                            let (a, b) = (d.dot(o) / h, d.dot(t) / h);
+                            let (mut ra, mut rb) = (a.round(), b.round());
+                            if ra == 0.0 && rb == 0.0 {
+                                if a.abs() >= b.abs() {
+                                    ra = if a >= 0.0 { 1.0 } else { -1.0 };
+                                } else {
+                                    rb = if b >= 0.0 { 1.0 } else { -1.0 };
+                                }
+                            }
+                            sum += q + h * (ra * o + rb * t);
+                        }
+                        let lat = sum / nb.len() as f64;
+                        LATTICE_WEIGHT * lat + (1.0 - LATTICE_WEIGHT) * c
+                    };
+                    let d = goal - p;
                     p + d - n * n.dot(d)
                 };
                 surface.project(target)
