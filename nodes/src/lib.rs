@@ -28,9 +28,11 @@ pub fn node_types() -> Vec<Arc<dyn NodeType>> {
         transform::mesh_node(),
         merge::mesh_node(),
         crop::mesh_node(),
+        quad_remesh::node(),
         decimate::node(),
         repair::node(),
         // Surface and BIM
+        to_nurbs::node(),
         surface_to_mesh::node(),
         assign_material::node(),
         // Validation
