@@ -15,3 +15,10 @@ pub use loft::{
     extrude_curve, extrude_polyline, loft_curves, loft_point_sections, loft_profiles,
     solid_from_profile,
 };
+pub mod church_model;
+
+pub use church_model::{
+    ArchOptions, BimElementGeometry, BoxOptions, ElementKind, ModelError, RoofOptions, WallLine,
+    WallOptions, arch_from_section, box_from_region, roof_from_sections, wall_lines,
+    walls_from_sections,
+};
