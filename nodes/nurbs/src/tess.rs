@@ -94,7 +94,9 @@ pub fn tessellate_curve(curve: &NurbsCurve, tol: f64) -> Result<CurvePolyline, N
             // Depth-first on a stack of right halves, emitting in order.
             let mut stack = vec![(a, b, curve.point(a), curve.point(b), 0u32)];
             while let Some((a, b, pa, pb, depth)) = stack.pop() {
-                let err = [0.25, 0.5, 0.75]
+                // Seven samples: with three, the true maximum between them could exceed `tol`
+                // by a few per cent on strongly curved pieces.
+                let err = [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875]
                     .iter()
                     .map(|&f| seg_dist(curve.point(a + f * (b - a)), pa, pb))
                     .fold(0.0, f64::max);
@@ -157,7 +159,16 @@ pub fn tessellate_surface(surface: &NurbsSurface, tol: f64) -> Result<SurfaceMes
                     let u = bu[i] + (bu[i + 1] - bu[i]) * a as f64 / (S - 1) as f64;
                     let v = bv[j] + (bv[j + 1] - bv[j]) * b as f64 / (S - 1) as f64;
                     let d = surface.derivatives(u, v, 2);
-                    let (suu, suv, svv) = (d[2][0].length(), d[1][1].length(), d[0][2].length());
+                    // Only the normal part of the second derivatives bends the surface away from
+                    // a flat triangle; the tangential part only reparametrises it.
+                    let (suu, suv, svv) = match d[1][0].cross(d[0][1]).try_normalize() {
+                        Some(n) => (
+                            d[2][0].dot(n).abs(),
+                            d[1][1].dot(n).abs(),
+                            d[0][2].dot(n).abs(),
+                        ),
+                        None => (d[2][0].length(), d[1][1].length(), d[0][2].length()),
+                    };
                     muu[i] = muu[i].max(suu);
                     mvv[j] = mvv[j].max(svv);
                     muv_u[i] = muv_u[i].max(suv);
@@ -171,7 +182,11 @@ pub fn tessellate_surface(surface: &NurbsSurface, tol: f64) -> Result<SurfaceMes
         let r = (3.0 * safety * mdd / (8.0 * tol))
             .sqrt()
             .max((3.0 * safety * mx / (4.0 * tol)).sqrt());
-        ((h * r).ceil() as usize).clamp(1, MAX_GRID)
+        // The curvature bound is only a starting guess: on fitted patches, small ripples
+        // (well inside the tolerance) have large second derivatives and would over-refine
+        // tenfold. Start at most 4 pieces a span and let the checked refinement below double
+        // exactly the spans whose triangles miss the tolerance.
+        ((h * r).ceil() as usize).clamp(1, 4)
     };
     let mut nu: Vec<usize> = (0..nsu)
         .map(|i| count(bu[i + 1] - bu[i], muu[i], muv_u[i]))
@@ -240,7 +255,9 @@ fn build_mesh(surface: &NurbsSurface, gu: &[f64], gv: &[f64]) -> SurfaceMesh {
     m
 }
 
-/// Chord error of one triangle at parameter-space barycentric coordinates `w`.
+/// Chord error of one triangle at parameter-space barycentric coordinates `w`: the distance from
+/// the surface point at those parameters to the triangle (a geometric error; the tangential
+/// offset from uneven parametrisation does not count, as it does not move the surface).
 pub fn triangle_chord_error(
     surface: &NurbsSurface,
     mesh: &SurfaceMesh,
@@ -251,8 +268,65 @@ pub fn triangle_chord_error(
     let uv = |k: usize| mesh.params[k];
     let u = w[0] * uv(a)[0] + w[1] * uv(b)[0] + w[2] * uv(c)[0];
     let v = w[0] * uv(a)[1] + w[1] * uv(b)[1] + w[2] * uv(c)[1];
-    let lin = w[0] * mesh.positions[a] + w[1] * mesh.positions[b] + w[2] * mesh.positions[c];
-    surface.point(u, v).distance(lin)
+    let (pa, pb, pc) = (mesh.positions[a], mesh.positions[b], mesh.positions[c]);
+    let p = surface.point(u, v);
+    match (pb - pa).cross(pc - pa).try_normalize() {
+        // Height above the triangle's plane where the point projects into the triangle;
+        // the distance to the triangle elsewhere.
+        Some(n) => {
+            let q = p - n * (p - pa).dot(n);
+            let inside = [(pa, pb), (pb, pc), (pc, pa)].iter().all(|(x, y)| {
+                (*y - *x).cross(q - *x).dot(n) >= -1e-12 * (pb - pa).length_squared()
+            });
+            if inside {
+                (p - pa).dot(n).abs()
+            } else {
+                point_triangle_distance(p, pa, pb, pc)
+            }
+        }
+        None => point_triangle_distance(p, pa, pb, pc),
+    }
+}
+
+/// Distance from `p` to the triangle `abc` (Ericson, Real-Time Collision Detection 5.1.5).
+fn point_triangle_distance(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return p.distance(a);
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return p.distance(b);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let t = d1 / (d1 - d3);
+        return p.distance(a + ab * t);
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return p.distance(c);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let t = d2 / (d2 - d6);
+        return p.distance(a + ac * t);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return p.distance(b + (c - b) * t);
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f64::MIN_POSITIVE {
+        // Degenerate triangle: nearest of its vertices.
+        return p.distance(a).min(p.distance(b)).min(p.distance(c));
+    }
+    let (v, w) = (vb / denom, vc / denom);
+    p.distance(a + ab * v + ac * w)
 }
 
 fn check_mesh(
@@ -286,8 +360,33 @@ fn check_mesh(
                 .partition_point(|&b| b <= vm)
                 .saturating_sub(1)
                 .min(bad_v.len() - 1);
-            bad_u[i] = true;
-            bad_v[j] = true;
+            // Refine only the direction(s) that bend: compare each cell edge's midpoint with
+            // its chord. A cylinder's straight rulings are then never split.
+            let (u0, u1) = (
+                c.iter().map(|q| q[0]).fold(f64::INFINITY, f64::min),
+                c.iter().map(|q| q[0]).fold(f64::NEG_INFINITY, f64::max),
+            );
+            let (v0, v1) = (
+                c.iter().map(|q| q[1]).fold(f64::INFINITY, f64::min),
+                c.iter().map(|q| q[1]).fold(f64::NEG_INFINITY, f64::max),
+            );
+            let bend = |a: DVec3, m: DVec3, b: DVec3| seg_dist(m, a, b);
+            let eu = bend(
+                surface.point(u0, vm),
+                surface.point(0.5 * (u0 + u1), vm),
+                surface.point(u1, vm),
+            );
+            let ev = bend(
+                surface.point(um, v0),
+                surface.point(um, 0.5 * (v0 + v1)),
+                surface.point(um, v1),
+            );
+            let (mark_u, mark_v) = match (eu > 0.25 * tol, ev > 0.25 * tol) {
+                (false, false) => (true, true),
+                other => other,
+            };
+            bad_u[i] |= mark_u;
+            bad_v[j] |= mark_v;
         }
     }
     (bad_u, bad_v)

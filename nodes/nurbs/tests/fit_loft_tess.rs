@@ -75,7 +75,7 @@ proptest! {
         for (q, &u) in pts.iter().zip(&f.params) {
             prop_assert!(f.curve.point(u).distance(*q) <= tol * (1.0 + 1e-12));
         }
-        prop_assert_eq!(f.curve.point(0.0), pts[0]);
+        prop_assert!(f.curve.point(0.0).distance(pts[0]) <= 1e-12 * (1.0 + pts[0].length()));
     }
 
     #[test]

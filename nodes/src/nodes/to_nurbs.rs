@@ -11,17 +11,27 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ToNURBS", 1)
+        NodeSpec::new("ToNURBS", 2)
             .name("To NURBS")
             .category("Surface")
             .doc("Quad mesh → B-spline surfaces. `per_face`: one bicubic patch per quad from the Catmull–Clark limit surface (exact where regular, Loop–Schaefer approximation around extraordinary vertices) — what Rhino does. `patches`: the quad layout split at its singularities into rectangular regions, each fitted to `tolerance` — far fewer surfaces and far less data. Reports surface and control-point counts and the deviation from the mesh.")
-            .input("mesh", MESH, "A quad mesh (e.g. from QuadRemesh).")
+            .input("mesh", MESH, "A quad mesh (e.g. from QuadRemesh); other polygons are split into quads first.")
             .param(ParamSpec::choice("mode", &["patches", "per_face"], "patches", "`patches` (merged fitted regions, default) or `per_face` (one patch per quad)."))
             .param(ParamSpec::float("tolerance", 0.001, 1e-6, 1.0, "Fitting tolerance of `patches` mode, metres. Default 0.001."))
             .param(ParamSpec::float("tessellation", 0.002, 1e-5, 1.0, "Chordal tolerance of the tessellated preview mesh, metres. Default 0.002."))
             .output("surface", SURFACE, "The surfaces (absolute coordinates) with their tessellation."),
         |ctx, i, p| {
-            let mesh = &i.get::<MeshValue>("mesh")?.0;
+            let input = &i.get::<MeshValue>("mesh")?.0;
+            // Quad-dominant input (e.g. triangles from hole filling) is split into a pure quad layout first.
+            let non_quads = input.faces.iter().filter(|f| f.len() != 4).count();
+            let split;
+            let mesh = if non_quads > 0 {
+                ctx.warn(format!("{non_quads} faces are not quads: every face was split into quads first (4× the faces)"));
+                split = montedoro_surfacing::subdivide::split_polygons(input);
+                &split
+            } else {
+                input
+            };
             let opts = ToNurbsOptions {
                 mode: if p.str("mode") == "per_face" { ToNurbsMode::PerFace } else { ToNurbsMode::Patches },
                 tolerance: p.f64("tolerance"),
