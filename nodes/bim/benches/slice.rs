@@ -26,7 +26,11 @@ fn tower() -> &'static PointCloud {
         for i in 0..n {
             let th = rng.range(0.0, std::f64::consts::TAU);
             let r = if i % 2 == 0 { 5.0 } else { 5.6 } + 0.003 * rng.normal();
-            let r = if rng.uniform() < 0.002 { r + rng.range(-1.0, 1.0) } else { r };
+            let r = if rng.uniform() < 0.002 {
+                r + rng.range(-1.0, 1.0)
+            } else {
+                r
+            };
             pts.push(DVec3::new(r * th.cos(), r * th.sin(), rng.range(0.0, 10.0)));
         }
         PointCloud::from_positions(pts)
