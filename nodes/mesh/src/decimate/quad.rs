@@ -34,7 +34,11 @@ pub(crate) fn decimate_quads(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, Deci
     if report.target_met || target >= nf {
         return (mesh.clone(), report);
     }
-    let qopts = QuadRemeshOptions { target_faces: target.max(6), pure_quad: true, ..Default::default() };
+    let qopts = QuadRemeshOptions {
+        target_faces: target.max(6),
+        pure_quad: true,
+        ..Default::default()
+    };
     let Ok((out, _)) = quad_remesh(mesh, &qopts) else {
         // Input the remesher refuses (non-manifold, inconsistent): leave it unchanged and say so.
         return (mesh.clone(), report);
