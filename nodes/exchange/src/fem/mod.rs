@@ -32,7 +32,8 @@
 //!
 //! # Supports and loads
 //! Fixed nodes form the node set `FIXED` (or the given name): all six degrees of freedom of shell nodes
-//! (`*BOUNDARY` 1–6, a clamp), the three translations of solid nodes. Gravity is a `*DLOAD … GRAV` on every part.
+//! (`*BOUNDARY` 1–6, a clamp), the three translations of solid nodes. A midside node
+//! between two fixed corner nodes is fixed too, so a clamped edge of quadratic elements stays clamped. Gravity is a `*DLOAD … GRAV` on every part.
 //! Every connected piece of every part must contain a fixed node, or the stiffness matrix is singular:
 //! [`write_inp`] refuses such models with [`FemError::Unsupported`] (unless the boundary is [`Boundary::None`]).
 //!
@@ -457,7 +458,9 @@ pub enum FemError {
         node: u32,
     },
     /// A connected piece of a part has no fixed node: a static solve would be singular.
-    #[error("part `{part}`: a connected piece of {nodes} nodes (node {node} among them) has no fixed node")]
+    #[error(
+        "part `{part}`: a connected piece of {nodes} nodes (node {node} among them) has no fixed node"
+    )]
     Unsupported {
         /// Part name.
         part: String,
