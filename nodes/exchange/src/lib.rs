@@ -8,6 +8,7 @@
 //! - [`shapes`]: reference shapes with known measures for tests and benchmarks.
 
 pub mod brep;
+pub mod fem;
 pub mod guid;
 pub mod ifc;
 pub mod p21;
