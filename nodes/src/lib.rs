@@ -3,6 +3,7 @@
 
 pub mod bim_values;
 pub mod nodes;
+pub mod section_values;
 pub mod values;
 
 use montedoro_engine::{NodeType, Registry};
@@ -32,6 +33,13 @@ pub fn node_types() -> Vec<Arc<dyn NodeType>> {
         decimate::node(),
         repair::node(),
         // Surface and BIM
+        slice::node(),
+        profile_loft::loft_node(),
+        profile_loft::extrude_node(),
+        church_elements::walls_node(),
+        church_elements::roof_node(),
+        church_elements::arch_node(),
+        church_elements::box_node(),
         to_nurbs::node(),
         surface_to_mesh::node(),
         assign_material::node(),
@@ -50,7 +58,11 @@ pub fn node_types() -> Vec<Arc<dyn NodeType>> {
 /// Every node type and value codec, in menu order: the engine's generic nodes first.
 pub fn registry() -> Registry {
     let mut r = Registry::with_builtins();
-    for c in values::codecs().into_iter().chain(bim_values::codecs()) {
+    for c in values::codecs()
+        .into_iter()
+        .chain(bim_values::codecs())
+        .chain(section_values::codecs())
+    {
         r.add_codec(c);
     }
     for t in node_types() {

@@ -169,7 +169,9 @@ pub fn node() -> Arc<dyn NodeType> {
             let class = class_by_name(p.str("class")).ok_or_else(|| NodeError::Input(format!("unknown class {}", p.str("class"))))?;
             let body = Body {
                 surfaces: surface.map(|s| s.surfaces.clone()).unwrap_or_default(),
-                mesh: mesh.map(|m| m.0.clone()).or_else(|| surface.filter(|s| s.surfaces.is_empty()).map(|s| s.mesh.clone())),
+                // A surface whose NURBS do not close a solid (planar caps, open lofts) brings its
+                // tessellation along, so the element's solid is complete in the export.
+                mesh: mesh.map(|m| m.0.clone()).or_else(|| surface.filter(|s| s.surfaces.is_empty() || !s.closed).map(|s| s.mesh.clone())),
             };
             let (url, id, cname) = (p.str("catalogue_url"), p.str("catalogue_id"), p.str("catalogue_name"));
             let catalogue = (!url.is_empty() || !id.is_empty())

@@ -18,6 +18,7 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::floats("thresholds", &[0.001, 0.005, 0.01, 0.05], None, "Distances (m) for the 'share within' figures. Default 1, 5, 10, 50 mm."))
             .param(ParamSpec::float("max_distance", 0.0, 0.0, 1e6, "Search radius in metres; farther points get this distance (CloudCompare's -MAX_DIST). 0 = unbounded (default)."))
             .param(ParamSpec::int("bins", 64, 1, 100_000, "Histogram bins. Default 64."))
+            .param(ParamSpec::float("only_within", 0.0, 0.0, 1e6, "Statistics only over points within this distance of the mesh, metres — the survey points of the element being validated, when the cloud covers a whole building (CloudCompare users crop first). 0 = every point (default)."))
             .param(ParamSpec::bool("signed", true, "Signed distances (true, default) or unsigned."))
             .param(ParamSpec::text("histogram", "", "PNG file for the histogram picture, relative to the graph file; empty (default) for none."))
             .output("cloud", POINT_CLOUD, "The cloud coloured by distance, with scalar fields c2m_signed and c2m_abs.")
@@ -32,7 +33,20 @@ pub fn node() -> Arc<dyn NodeType> {
                 sign: if p.bool("signed") { SignMode::ClosestTriangle } else { SignMode::Unsigned },
             };
             ctx.progress(0.0, "building BVH and querying");
-            let r = cloud_to_mesh(cloud, mesh, &opts).map_err(|e| NodeError::Input(e.to_string()))?;
+            let mut r = cloud_to_mesh(cloud, mesh, &opts).map_err(|e| NodeError::Input(e.to_string()))?;
+            let within = p.f64("only_within");
+            if within > 0.0 {
+                use montedoro_geom::c2m::{C2mHistogram, C2mStats};
+                let keep: Vec<usize> = (0..r.unsigned.len()).filter(|&k| r.unsigned[k] <= within).collect();
+                let signed: Vec<f64> = keep.iter().map(|&k| r.signed[k]).collect();
+                let unsigned: Vec<f64> = keep.iter().map(|&k| r.unsigned[k]).collect();
+                r.stats = C2mStats::compute(&signed, &opts.thresholds);
+                r.unsigned_stats = C2mStats::compute(&unsigned, &opts.thresholds);
+                r.histogram = C2mHistogram::compute(if opts.sign == SignMode::Unsigned { &unsigned } else { &signed }, opts.histogram_bins);
+                if keep.is_empty() {
+                    ctx.warn(format!("no point lies within {within} m of the mesh"));
+                }
+            }
             let quads = mesh.faces.iter().filter(|f| f.len() == 4).count();
             let stats = serde_json::json!({
                 "signed": r.stats, "unsigned": r.unsigned_stats,
