@@ -356,10 +356,10 @@ fn cmd_run(graph_path: &Path, opts: &RunArgs) -> Result<ExitCode> {
     if let Some(p) = &opts.report {
         write_report(p, &report)?;
     }
-    if let Some(s) = &store {
-        if s.stats().object_bytes > opts.cache_max_mib << 20 {
-            s.gc(opts.cache_max_mib << 20);
-        }
+    if let Some(s) = &store
+        && s.stats().object_bytes > opts.cache_max_mib << 20
+    {
+        s.gc(opts.cache_max_mib << 20);
     }
     Ok(exit_for(&report))
 }
@@ -395,10 +395,10 @@ fn cmd_watch(graph_path: &Path, opts: &RunArgs) -> Result<ExitCode> {
         WatchEvent::RunFinished { n, report } => {
             print_report(report, quiet);
             println!("[run {n}] done in {:.1} ms", report.time_ms);
-            if let Some(p) = &report_path {
-                if let Err(e) = write_report(p, report) {
-                    eprintln!("error: {e:#}");
-                }
+            if let Some(p) = &report_path
+                && let Err(e) = write_report(p, report)
+            {
+                eprintln!("error: {e:#}");
             }
         }
         WatchEvent::LoadFailed { rendered } => {

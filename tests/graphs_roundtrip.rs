@@ -1,5 +1,6 @@
 //! Every shipped graph loads without errors, saves canonically, and reloads equal; canonical
 //! text is plain RON that the `ron` crate reads.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a failed setup should stop loudly
 
 use montedoro_engine::schema::{parse_graph, serde_mirror, to_canonical_string};
 use std::path::{Path, PathBuf};

@@ -1,5 +1,6 @@
 //! Watch mode, for real: start `montedoro watch`, rewrite the graph in place and by rename, and
 //! see exactly the expected nodes recompute; a broken save followed by a good one recovers.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails loudly on bad data by design
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;

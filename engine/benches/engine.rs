@@ -1,6 +1,7 @@
 //! Engine benchmarks: loading and checking a 1,000-node graph, re-running it fully cached (memory,
 //! and disk in a fresh engine as a new process would), and hashing a 100 MB output against
 //! blake3's own throughput.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a failed setup should stop loudly
 
 use montedoro_engine::{
     DiskStore, Engine, Hash, RunOptions, Store, load_str, testing::toy_registry,

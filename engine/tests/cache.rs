@@ -1,6 +1,7 @@
 //! Cache behaviour, asserted by which nodes executed: edits re-run exactly their dependants,
 //! identical upstream outputs stop the cascade, a second process reuses the disk cache, and
 //! corrupt entries are recomputed.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a failed setup should stop loudly
 
 use montedoro_engine::testing::{ExecLog, toy_registry};
 use montedoro_engine::{DiskStore, Engine, RunOptions, RunReport, Status, Store, load_str};

@@ -6,8 +6,11 @@ use montedoro_engine::{Engine, RunOptions, load_str};
 use proptest::prelude::*;
 use std::path::Path;
 
+/// Node count, edges (a, b) with a < b, file order, values.
+type Dag = (usize, Vec<(usize, usize)>, Vec<usize>, Vec<i32>);
+
 /// A random DAG: node i may read any node j < i (by a permutation, so file order is random).
-fn dag() -> impl Strategy<Value = (usize, Vec<(usize, usize)>, Vec<usize>, Vec<i32>)> {
+fn dag() -> impl Strategy<Value = Dag> {
     (2usize..24).prop_flat_map(|n| {
         let edges = proptest::collection::vec((0..n, 0..n), 0..n * 2)
             .prop_map(|v| v.into_iter().filter(|(a, b)| a < b).collect::<Vec<_>>());

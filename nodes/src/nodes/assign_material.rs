@@ -8,9 +8,14 @@ use montedoro_engine::{NodeError, NodeSpec, NodeType, Outputs, ParamSpec, Params
 use montedoro_exchange::ifc::{BimElement, Body, CatalogueLink, Material, PropValue};
 use std::sync::Arc;
 
-/// Material presets: (name, category, colour, E [Pa], ν, ρ [kg/m³], fc [Pa]). Typical values for
-/// heritage materials; every one can be overridden by the node's parameters.
-const PRESETS: &[(&str, &str, [f64; 3], f64, f64, f64, f64)] = &[
+/// A material preset: (name, category, colour, E [Pa], ν, ρ [kg/m³], fc [Pa]).
+type Preset = (&'static str, &'static str, [f64; 3], f64, f64, f64, f64);
+
+/// Property sets as written in IFC: (set name, [(property, value)]).
+pub type PropertySets = Vec<(String, Vec<(String, PropValue)>)>;
+
+/// Typical values for heritage materials; every one can be overridden by the node's parameters.
+const PRESETS: &[Preset] = &[
     (
         "limestone",
         "stone",
@@ -62,8 +67,8 @@ const PRESETS: &[(&str, &str, [f64; 3], f64, f64, f64, f64)] = &[
 
 /// Parses `Pset_A.Prop=value; Pset_B.Other=3.5` into property sets (numbers become reals,
 /// true/false booleans, the rest text), in written order.
-pub fn parse_psets(text: &str) -> Result<Vec<(String, Vec<(String, PropValue)>)>, NodeError> {
-    let mut out: Vec<(String, Vec<(String, PropValue)>)> = Vec::new();
+pub fn parse_psets(text: &str) -> Result<PropertySets, NodeError> {
+    let mut out: PropertySets = Vec::new();
     for item in text.split(';').map(str::trim).filter(|s| !s.is_empty()) {
         let (lhs, value) = item.split_once('=').ok_or_else(|| {
             NodeError::Input(format!("property `{item}`: expected Pset.Name=value"))
