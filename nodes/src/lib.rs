@@ -52,6 +52,7 @@ pub fn node_types() -> Vec<Arc<dyn NodeType>> {
         save_mesh::node(),
         export_ifc::node(),
         export_step::node(),
+        export_fem::node(),
     ]
 }
 

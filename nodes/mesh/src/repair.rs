@@ -139,7 +139,9 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
         }
     }
     // 2. Degenerate and duplicate faces.
-    let area_eps = (1e-12 * diag) * (1e-12 * diag);
+    // Faces smaller than a square of side 1e-6 of the diagonal carry no geometry; solvers and
+    // exporters reject them (the FEM writer uses the same bound).
+    let area_eps = (1e-6 * diag) * (1e-6 * diag);
     faces = faces
         .into_iter()
         .filter_map(|mut f| {

@@ -7,6 +7,7 @@ pub mod church_elements;
 pub mod cloud_filters;
 pub mod crop;
 pub mod decimate;
+pub mod export_fem;
 pub mod export_ifc;
 pub mod export_step;
 pub mod load_mesh;

@@ -152,6 +152,37 @@ fn fit_region(topo: &QuadTopology, r: &Region, tol: f64) -> Option<Fitted> {
         return None;
     }
     let g = |a: usize, b: usize| r.grid[a * cv + b];
+    // The fit is checked at its data points only; between them a least-squares surface with
+    // nearly as many control points as data can ripple far away. Check every cell's centre
+    // against its quad: a real surface bulges from a quad's centroid by a fraction of the quad's
+    // size, a rippling fit by much more. Such a region is split, or falls back to per-face.
+    let wild = r.faces.iter().any(|&(_, _, i, j)| {
+        let (i, j) = (i as usize, j as usize);
+        let c = [g(i, j), g(i + 1, j), g(i + 1, j + 1), g(i, j + 1)]
+            .map(|v| topo.positions[v as usize]);
+        let centroid = (c[0] + c[1] + c[2] + c[3]) * 0.25;
+        let size = c[0].distance(c[2]).max(c[1].distance(c[3]));
+        let s = fit
+            .surface
+            .point(0.5 * (pu[i] + pu[i + 1]), 0.5 * (pv[j] + pv[j + 1]));
+        s.distance(centroid) > 0.5 * size + tol
+    });
+    if wild {
+        if r.w >= 2 || r.h >= 2 {
+            let (a, b) = if r.w >= r.h {
+                let m = r.w / 2;
+                (sub_region(r, 0, m, 0, r.h), sub_region(r, m, r.w, 0, r.h))
+            } else {
+                let m = r.h / 2;
+                (sub_region(r, 0, r.w, 0, m), sub_region(r, 0, r.w, m, r.h))
+            };
+            let (fa, fb) = rayon::join(|| fit_region(topo, &a, tol), || fit_region(topo, &b, tol));
+            let mut out = fa?;
+            out.extend(fb?);
+            return Some(out);
+        }
+        return None;
+    }
     let info = PatchInfo {
         corners: [g(0, 0), g(cu - 1, 0), g(cu - 1, cv - 1), g(0, cv - 1)],
         size: [r.w, r.h],
