@@ -28,6 +28,10 @@ pub fn write_atomic(
     path: &Path,
     f: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
+    // Outputs like `out/model.ifc` should just work: create the directory first.
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
     let tmp = temp_path(path);
     let result = (|| {
         let file = File::create(&tmp)?;
