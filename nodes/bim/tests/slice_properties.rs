@@ -111,7 +111,8 @@ proptest! {
         for (q3, q2) in p.polyline.points.iter().zip(&p.points_2d) {
             prop_assert!(plane.signed_distance(*q3).abs() <= 1e-9);
             prop_assert!(plane.to_2d(*q3).distance(*q2) <= 1e-9);
-            prop_assert!(dist_to_curve(*q2, &f) < 0.02, "vertex {} off by {}", q2, dist_to_curve(*q2, &f));
+            // 8σ of the 3 mm noise: an outlier next to the curve can pull one smoothed vertex.
+            prop_assert!(dist_to_curve(*q2, &f) < 0.025, "vertex {} off by {}", q2, dist_to_curve(*q2, &f));
         }
         // The profile goes all the way round: its length is close to the perimeter.
         prop_assert!((p.length() - per).abs() < 0.03 * per, "length {} vs {}", p.length(), per);
