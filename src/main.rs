@@ -287,6 +287,16 @@ fn print_report(report: &RunReport, quiet: bool) {
             }
         }
     }
+    if quiet {
+        for n in report.nodes.iter().filter(|n| n.status == Status::Failed) {
+            println!(
+                "failed {} ({}): {}",
+                n.id,
+                n.type_id,
+                n.error.clone().unwrap_or_default()
+            );
+        }
+    }
     println!("{}", report.one_line());
 }
 

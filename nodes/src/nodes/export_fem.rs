@@ -43,6 +43,62 @@ fn drop_degenerate(
     }
 }
 
+/// Keeps the connected pieces of `mesh` that reach below `z_fix` (absolute), saying how many
+/// faces were dropped: a piece with no support makes the static problem singular.
+fn supported_only(
+    mesh: montedoro_geom::Mesh,
+    z_fix: f64,
+    name: &str,
+    ctx: &mut montedoro_engine::EvalContext<'_>,
+) -> montedoro_geom::Mesh {
+    let n = mesh.positions.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for f in mesh.faces.iter() {
+        let a = find(&mut parent, f[0] as usize);
+        for &v in &f[1..] {
+            let b = find(&mut parent, v as usize);
+            if a != b {
+                parent[b] = a;
+            }
+        }
+    }
+    let mut supported = vec![false; n];
+    for v in 0..n {
+        if mesh.origin.z + mesh.positions[v].z < z_fix {
+            let r = find(&mut parent, v);
+            supported[r] = true;
+        }
+    }
+    let keep: Vec<bool> = mesh
+        .faces
+        .iter()
+        .map(|f| supported[find(&mut parent, f[0] as usize)])
+        .collect();
+    let dropped = keep.iter().filter(|k| !**k).count();
+    if dropped == 0 {
+        return mesh;
+    }
+    ctx.warn(format!("element {name}: {dropped} faces in pieces that do not reach the fixed base were left out of the FEM model"));
+    let mut faces = montedoro_geom::Faces::new();
+    for (f, k) in mesh.faces.iter().zip(&keep) {
+        if *k {
+            faces.push(f);
+        }
+    }
+    montedoro_geom::Mesh {
+        faces,
+        face_groups: None,
+        ..mesh
+    }
+}
+
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
@@ -71,9 +127,11 @@ pub fn node() -> Arc<dyn NodeType> {
                 }
                 parts.push(FemPart { name: el.name.clone(), mesh, kind: PartKind::Shell { thickness: p.f64("thickness") }, material });
             }
+            let z_fix = zmin + p.f64("fix_base");
+            let parts: Vec<FemPart> = parts.into_iter().map(|part| FemPart { mesh: supported_only(part.mesh, z_fix, &part.name, ctx), ..part }).collect();
             let model = FemModel {
                 parts,
-                boundary: Boundary::FixedBelowZ(zmin + p.f64("fix_base")),
+                boundary: Boundary::FixedBelowZ(z_fix),
                 gravity: Some(DVec3::from(p.vec3("gravity"))),
                 step: Step::StaticLinear,
                 shell_order: match p.str("order") {
