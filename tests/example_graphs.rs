@@ -115,3 +115,26 @@ fn statue_graph_writes_step_ifc_and_fem() {
         assert!(mean < 0.003, "{id}: mean |d| {mean}");
     }
 }
+
+#[test]
+fn building_graph_runs_on_the_real_cgal_scan() {
+    let scan =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/buildings/cgal_building.ply");
+    if !scan.exists() {
+        println!("skipped: ../shared/data not present");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let engine = Engine::new(montedoro_nodes::registry(), None);
+    let set = format!("scan.path={}", scan.display());
+    let r = run("building.ron", dir.path(), &engine, &[&set]);
+    assert!(r.ok(), "{}", r.one_line());
+    assert_eq!(
+        r.node("scan").unwrap().outputs[0].summary["points"],
+        100_000
+    );
+    assert_eq!(r.node("ifc").unwrap().metrics["ifc"]["elements"], 2);
+    // The extruded façade lies on the scanned one: most nearby points within 10 cm.
+    let s = &r.node("c2m_main").unwrap().metrics["c2m"]["unsigned"];
+    assert!(s["p50"].as_f64().unwrap() < 0.1, "{s}");
+}
