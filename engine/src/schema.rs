@@ -351,43 +351,67 @@ fn read_node(
     })
 }
 
+/// The `name: value` entries of a map (`{"k": v}`) or an anonymous struct (`(k: v)`) called
+/// `field`, reporting keys that are not names; `None` when `v` is neither.
+fn named_entries<'a>(
+    v: &'a Spanned<Ron>,
+    field: &str,
+    key_kind: &str,
+    expected: &str,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Vec<(Spanned<String>, &'a Spanned<Ron>)>> {
+    match &v.value {
+        Ron::Map(entries) => Some(
+            entries
+                .iter()
+                .filter_map(|(k, v)| match &k.value {
+                    Ron::Str(s) | Ron::Ident(s) => Some((
+                        Spanned {
+                            value: s.clone(),
+                            span: k.span.clone(),
+                        },
+                        v,
+                    )),
+                    _ => {
+                        diags.push(Diagnostic::error(
+                            "schema",
+                            format!("{key_kind} must be a string"),
+                            k.span.clone(),
+                            "expected a quoted name",
+                        ));
+                        None
+                    }
+                })
+                .collect(),
+        ),
+        Ron::Struct { name: None, fields } => {
+            Some(fields.iter().map(|(k, v)| (k.clone(), v)).collect())
+        }
+        _ => {
+            diags.push(Diagnostic::error(
+                "schema",
+                format!("`{field}` must be a map"),
+                v.span.clone(),
+                expected,
+            ));
+            None
+        }
+    }
+}
+
 fn read_params(
     v: &Spanned<Ron>,
     out: &mut Vec<(Spanned<String>, Spanned<ParamValue>)>,
     diags: &mut Vec<Diagnostic>,
 ) {
-    let entries: Vec<(Spanned<String>, &Spanned<Ron>)> = match &v.value {
-        Ron::Map(entries) => entries
-            .iter()
-            .filter_map(|(k, v)| match &k.value {
-                Ron::Str(s) | Ron::Ident(s) => Some((
-                    Spanned {
-                        value: s.clone(),
-                        span: k.span.clone(),
-                    },
-                    v,
-                )),
-                _ => {
-                    diags.push(Diagnostic::error(
-                        "schema",
-                        "a parameter name must be a string",
-                        k.span.clone(),
-                        "expected a quoted name",
-                    ));
-                    None
-                }
-            })
-            .collect(),
-        Ron::Struct { name: None, fields } => fields.iter().map(|(k, v)| (k.clone(), v)).collect(),
-        _ => {
-            diags.push(Diagnostic::error(
-                "schema",
-                "`params` must be a map",
-                v.span.clone(),
-                "expected `{ \"name\": value, … }`",
-            ));
-            return;
-        }
+    let Some(entries) = named_entries(
+        v,
+        "params",
+        "a parameter name",
+        "expected `{ \"name\": value, … }`",
+        diags,
+    ) else {
+        return;
     };
     for (k, val) in entries {
         if let Some((first, _)) = out.iter().find(|(n, _)| n.value == k.value) {
@@ -438,38 +462,14 @@ pub fn to_param(v: &Spanned<Ron>) -> Option<ParamValue> {
 }
 
 fn read_inputs(v: &Spanned<Ron>, out: &mut Vec<InputDecl>, diags: &mut Vec<Diagnostic>) {
-    let entries: Vec<(Spanned<String>, &Spanned<Ron>)> = match &v.value {
-        Ron::Map(entries) => entries
-            .iter()
-            .filter_map(|(k, v)| match &k.value {
-                Ron::Str(s) | Ron::Ident(s) => Some((
-                    Spanned {
-                        value: s.clone(),
-                        span: k.span.clone(),
-                    },
-                    v,
-                )),
-                _ => {
-                    diags.push(Diagnostic::error(
-                        "schema",
-                        "an input name must be a string",
-                        k.span.clone(),
-                        "expected a quoted port name",
-                    ));
-                    None
-                }
-            })
-            .collect(),
-        Ron::Struct { name: None, fields } => fields.iter().map(|(k, v)| (k.clone(), v)).collect(),
-        _ => {
-            diags.push(Diagnostic::error(
-                "schema",
-                "`inputs` must be a map",
-                v.span.clone(),
-                "expected `{ \"port\": \"node.port\", … }`",
-            ));
-            return;
-        }
+    let Some(entries) = named_entries(
+        v,
+        "inputs",
+        "an input name",
+        "expected `{ \"port\": \"node.port\", … }`",
+        diags,
+    ) else {
+        return;
     };
     for (port, val) in entries {
         if let Some(first) = out.iter().find(|i| i.port.value == port.value) {

@@ -123,6 +123,21 @@ const MAX_CONTROL_SHARE: f64 = 0.85;
 
 /// Fits one region, halving it (recursively) when the fit fails or nearly interpolates; `None` when a region
 /// too small to halve cannot be fitted.
+/// Fits the two halves of `r`, split across u (`split_u`) or v.
+fn fit_halves(topo: &QuadTopology, r: &Region, split_u: bool, tol: f64) -> Option<Fitted> {
+    let (a, b) = if split_u {
+        let m = r.w / 2;
+        (sub_region(r, 0, m, 0, r.h), sub_region(r, m, r.w, 0, r.h))
+    } else {
+        let m = r.h / 2;
+        (sub_region(r, 0, r.w, 0, m), sub_region(r, 0, r.w, m, r.h))
+    };
+    let (fa, fb) = rayon::join(|| fit_region(topo, &a, tol), || fit_region(topo, &b, tol));
+    let mut out = fa?;
+    out.extend(fb?);
+    Some(out)
+}
+
 fn fit_region(topo: &QuadTopology, r: &Region, tol: f64) -> Option<Fitted> {
     let (cu, cv) = (r.w as usize + 1, r.h as usize + 1);
     let points: Vec<DVec3> = r.grid.iter().map(|&v| topo.positions[v as usize]).collect();
@@ -134,17 +149,7 @@ fn fit_region(topo: &QuadTopology, r: &Region, tol: f64) -> Option<Fitted> {
     let dense_v = dense(fit.as_ref().map(|f| f.surface.count_v()), cv);
     if (dense_u || dense_v) && (r.w >= 4 || r.h >= 4) {
         let split_u = (dense_u && (!dense_v || r.w >= r.h) && r.w >= 4) || r.h < 4;
-        let (a, b) = if split_u {
-            let m = r.w / 2;
-            (sub_region(r, 0, m, 0, r.h), sub_region(r, m, r.w, 0, r.h))
-        } else {
-            let m = r.h / 2;
-            (sub_region(r, 0, r.w, 0, m), sub_region(r, 0, r.w, m, r.h))
-        };
-        let (fa, fb) = rayon::join(|| fit_region(topo, &a, tol), || fit_region(topo, &b, tol));
-        let mut out = fa?;
-        out.extend(fb?);
-        return Some(out);
+        return fit_halves(topo, r, split_u, tol);
     }
     let fit = fit?;
     let (pu, pv) = (&fit.params_u, &fit.params_v);
@@ -169,17 +174,7 @@ fn fit_region(topo: &QuadTopology, r: &Region, tol: f64) -> Option<Fitted> {
     });
     if wild {
         if r.w >= 2 || r.h >= 2 {
-            let (a, b) = if r.w >= r.h {
-                let m = r.w / 2;
-                (sub_region(r, 0, m, 0, r.h), sub_region(r, m, r.w, 0, r.h))
-            } else {
-                let m = r.h / 2;
-                (sub_region(r, 0, r.w, 0, m), sub_region(r, 0, r.w, m, r.h))
-            };
-            let (fa, fb) = rayon::join(|| fit_region(topo, &a, tol), || fit_region(topo, &b, tol));
-            let mut out = fa?;
-            out.extend(fb?);
-            return Some(out);
+            return fit_halves(topo, r, r.w >= r.h, tol);
         }
         return None;
     }
