@@ -31,8 +31,8 @@ fn church_graph_models_every_part_and_reruns_only_what_spacing_touches() {
     assert!(r.ok(), "{}", r.one_line());
     let ifc = r.node("ifc").unwrap();
     assert_eq!(
-        ifc.metrics["ifc"]["elements"], 9,
-        "façade, apse, south, north walls, two pitches, arch, altar, plaster"
+        ifc.metrics["ifc"]["elements"], 10,
+        "façade, apse, south, north walls, two pitches, arch, altar, floor, plaster"
     );
     assert!(dir.path().join("out/church.ifc").exists());
     // Every element lies within the scan noise (σ = 3 mm) of the survey points near it.
@@ -45,6 +45,7 @@ fn church_graph_models_every_part_and_reruns_only_what_spacing_touches() {
         "c2m_roof_n",
         "c2m_arch",
         "c2m_altar",
+        "c2m_floor",
     ] {
         let s = &r.node(id).unwrap().metrics["c2m"]["unsigned"];
         let (mean, p95) = (s["mean"].as_f64().unwrap(), s["p95"].as_f64().unwrap());

@@ -40,6 +40,7 @@ pub fn node_types() -> Vec<Arc<dyn NodeType>> {
         church_elements::roof_node(),
         church_elements::arch_node(),
         church_elements::box_node(),
+        church_elements::slab_node(),
         to_nurbs::node(),
         surface_to_mesh::node(),
         assign_material::node(),

@@ -86,7 +86,7 @@ def test_church_ifc_validates_and_every_part_meshes(church):
     assert classes == {
         "Façade": "IfcWall", "Apse wall": "IfcWall", "South wall": "IfcWall", "North wall": "IfcWall",
         "Roof, south pitch": "IfcRoof", "Roof, north pitch": "IfcRoof", "Portal arch": "IfcBeam",
-        "Altar": "IfcFurniture", "Interior plaster": "IfcCovering",
+        "Altar": "IfcFurniture", "Floor": "IfcSlab", "Interior plaster": "IfcCovering",
     }
     assert all(n > 0 for _, n in products.values())
     facade = products["Façade"][0]
@@ -97,6 +97,22 @@ def test_church_ifc_validates_and_every_part_meshes(church):
     assert ue.get_psets(facade)["Pset_WallCommon"]["IsExternal"] is True
     refs = f.by_type("IfcLibraryReference") + f.by_type("IfcDocumentReference")
     assert any(getattr(r, "Identification", None) == "san-nicola-montedoro" for r in refs)
+    # IfcOpenShell's geometry agrees with ours: bounding boxes of every element, volumes of the
+    # closed ones.
+    import ifcopenshell.util.shape as us
+    settings = ifcopenshell.geom.settings()
+    settings.set("use-world-coords", True)
+    ours = {e["name"]: e for e in report["ifc"]["metrics"]["ifc"]["per_element"]}
+    for name, (p, _) in products.items():
+        geom = ifcopenshell.geom.create_shape(settings, p).geometry
+        v = geom.verts
+        lo = [min(v[k::3]) for k in range(3)]
+        hi = [max(v[k::3]) for k in range(3)]
+        for k in range(3):
+            assert lo[k] == pytest.approx(ours[name]["bbox"][0][k], abs=0.01), (name, lo, ours[name]["bbox"])
+            assert hi[k] == pytest.approx(ours[name]["bbox"][1][k], abs=0.01), (name, hi, ours[name]["bbox"])
+        if ours[name]["volume"] is not None and name != "Interior plaster":
+            assert us.get_volume(geom) == pytest.approx(ours[name]["volume"], rel=0.02), name
     # Our C2M per element: within the scan noise (σ = 3 mm) of the survey.
     for node in ("c2m_facade", "c2m_apse", "c2m_south", "c2m_north"):
         assert report[node]["metrics"]["c2m"]["unsigned"]["mean"] < 0.006

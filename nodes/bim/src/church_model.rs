@@ -1320,3 +1320,70 @@ pub fn box_from_region(
         closed: true,
     })
 }
+
+/// Options of [`slab_from_region`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlabOptions {
+    /// The region holding the slab's top surface points (a floor seen from above).
+    pub region: Aabb,
+    /// Slab thickness below the seen top, metres (scanners see only the top). Default 0.2.
+    pub thickness: f64,
+    /// Quantile trimmed at the ends of every extent (outliers). Default 0.002; range [0, 0.2].
+    pub trim: f64,
+}
+
+impl SlabOptions {
+    /// Options for a slab seen in `region`, other fields at their defaults.
+    pub fn new(region: Aabb) -> Self {
+        Self {
+            region,
+            thickness: 0.2,
+            trim: 0.002,
+        }
+    }
+}
+
+/// A horizontal slab (floor, platform) from its top surface points in a region: the top at the
+/// median height of the points, the extent their trimmed range, `thickness` below.
+pub fn slab_from_region(
+    cloud: &PointCloud,
+    o: &SlabOptions,
+) -> Result<BimElementGeometry, ModelError> {
+    check("trim", o.trim, (0.0..=0.2).contains(&o.trim))?;
+    check(
+        "thickness",
+        o.thickness,
+        o.thickness > 0.0 && o.thickness.is_finite(),
+    )?;
+    let pts: Vec<DVec3> = cloud
+        .positions
+        .iter()
+        .copied()
+        .filter(|p| o.region.contains(*p))
+        .collect();
+    if pts.len() < 10 {
+        return Err(ModelError::NotFound {
+            what: "points in the slab region",
+        });
+    }
+    let mut axis = |k: usize| -> Vec<f64> { pts.iter().map(|p| p[k]).collect() };
+    let (mut xs, mut ys, mut zs) = (axis(0), axis(1), axis(2));
+    let (x0, x1) = (quantile(&mut xs, o.trim), quantile(&mut xs, 1.0 - o.trim));
+    let (y0, y1) = (quantile(&mut ys, o.trim), quantile(&mut ys, 1.0 - o.trim));
+    let top = quantile(&mut zs, 0.5);
+    let corners = [
+        DVec2::new(x0, y0),
+        DVec2::new(x1, y0),
+        DVec2::new(x1, y1),
+        DVec2::new(x0, y1),
+    ];
+    let s = box_solid(&corners, top - o.thickness, top)?;
+    Ok(BimElementGeometry {
+        name: "slab".into(),
+        kind: ElementKind::Slab,
+        surfaces: s.nurbs,
+        planar_faces: s.planar_faces,
+        mesh: s.mesh,
+        closed: s.closed,
+    })
+}

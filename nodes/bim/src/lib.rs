@@ -18,7 +18,7 @@ pub use loft::{
 pub mod church_model;
 
 pub use church_model::{
-    ArchOptions, BimElementGeometry, BoxOptions, ElementKind, ModelError, RoofOptions, WallLine,
-    WallOptions, arch_from_section, box_from_region, roof_from_sections, wall_lines,
-    walls_from_sections,
+    ArchOptions, BimElementGeometry, BoxOptions, ElementKind, ModelError, RoofOptions, SlabOptions,
+    WallLine, WallOptions, arch_from_section, box_from_region, roof_from_sections,
+    slab_from_region, wall_lines, walls_from_sections,
 };

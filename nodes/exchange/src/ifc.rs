@@ -1082,32 +1082,62 @@ pub fn write_ifc<W: Write>(
         };
         let mut body_items = Vec::new();
         let mut body_type = "Tessellation";
+        // Open NURBS faces with a closed mesh of the whole solid (walls with planar caps, an
+        // arch): the solid is the Body, and the NURBS faces go to a 'Surface' representation, so
+        // BIM tools that mesh the Body get the closed element, not its open faces.
+        let open_nurbs = prep
+            .topo
+            .as_ref()
+            .is_some_and(|t| !t.shells.iter().all(|s| s.closed));
+        let closed_mesh = e
+            .body
+            .mesh
+            .as_ref()
+            .is_some_and(|m| faces_closed(m.faces.iter()));
+        let solid_from_mesh = open_nurbs && closed_mesh;
+        let mut surface_items = Vec::new();
         if let Some(topo) = &prep.topo {
             let items = cx.brep_items(&e.body.surfaces, topo)?;
-            body_type = if topo.shells.iter().all(|s| s.closed) {
-                "AdvancedBrep"
+            if solid_from_mesh {
+                surface_items.extend(items);
             } else {
-                "SurfaceModel"
-            };
-            body_items.extend(items);
+                body_type = if topo.shells.iter().all(|s| s.closed) {
+                    "AdvancedBrep"
+                } else {
+                    "SurfaceModel"
+                };
+                body_items.extend(items);
+            }
         }
         let mut fallback_items = Vec::new();
         if let Some(m) = &e.body.mesh {
             let item = cx.mesh_item(m, shift)?;
-            if prep.topo.is_some() {
+            if prep.topo.is_some() && !solid_from_mesh {
                 fallback_items.push(item);
             } else {
                 body_items.push(item);
             }
         }
-        if !prep.tess_tris.is_empty() {
+        if !prep.tess_tris.is_empty() && !solid_from_mesh {
             let item =
                 cx.triangulated(&prep.tess_points, shift, &prep.tess_tris, prep.tess_closed)?;
             fallback_items.push(item);
         }
         let w = &mut cx.w;
-        for &it in body_items.iter().chain(&fallback_items) {
+        for &it in body_items
+            .iter()
+            .chain(&fallback_items)
+            .chain(&surface_items)
+        {
             styled(w, it)?;
+        }
+        if !surface_items.is_empty() {
+            reps.push(w.entity("IFCSHAPEREPRESENTATION", |p| {
+                p.reference(body_ctx)
+                    .string("Surface")
+                    .string("SurfaceModel")
+                    .refs(&surface_items);
+            })?);
         }
         if !body_items.is_empty() {
             reps.push(w.entity("IFCSHAPEREPRESENTATION", |p| {

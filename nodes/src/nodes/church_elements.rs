@@ -5,8 +5,8 @@
 use crate::bim_values::{SURFACE, SurfaceValue};
 use crate::values::{CloudValue, POINT_CLOUD};
 use montedoro_bim::church_model::{
-    ArchOptions, BimElementGeometry, BoxOptions, RoofOptions, WallOptions, arch_from_section,
-    box_from_region, roof_from_sections, walls_from_sections,
+    ArchOptions, BimElementGeometry, BoxOptions, RoofOptions, SlabOptions, WallOptions,
+    arch_from_section, box_from_region, roof_from_sections, slab_from_region, walls_from_sections,
 };
 use montedoro_bim::slice::{SectionAxis, SectionPlanes, SectionRange};
 use montedoro_engine::builtin::FnNode;
@@ -142,6 +142,27 @@ pub fn box_node() -> Arc<dyn NodeType> {
             let o = BoxOptions { floor_clearance: p.f64("floor_clearance"), name: ctx.node_id().to_string(), ..BoxOptions::new(region) };
             let g = box_from_region(cloud, &o).map_err(|e| NodeError::Input(e.to_string()))?;
             Ok(Outputs::new().with("box", value(g)))
+        },
+    )
+}
+
+/// SlabFromRegion.
+pub fn slab_node() -> Arc<dyn NodeType> {
+    FnNode::new(
+        NodeSpec::new("SlabFromRegion", 1)
+            .name("Slab from region")
+            .category("BIM")
+            .doc("A horizontal slab (floor, platform) from its top-surface points inside a region: top at their median height, extent their trimmed range, and a thickness below (scanners only see the top).")
+            .input("cloud", POINT_CLOUD, "The survey cloud.")
+            .param(ParamSpec::floats("min", &[0.0, 0.0, -0.15], Some(3), "Region corner with the smallest coordinates. Default: the synthetic church's hall floor."))
+            .param(ParamSpec::floats("max", &[5.95, 5.2, 0.05], Some(3), "Region corner with the largest coordinates."))
+            .param(ParamSpec::float("thickness", 0.2, 0.001, 10.0, "Slab thickness below the seen top, metres. Default 0.2."))
+            .output("slab", SURFACE, "The slab solid."),
+        |_, i, p| {
+            let cloud = &i.get::<CloudValue>("cloud")?.0;
+            let region = Aabb::new(DVec3::from(p.vec3("min")), DVec3::from(p.vec3("max")));
+            let g = slab_from_region(cloud, &SlabOptions { thickness: p.f64("thickness"), ..SlabOptions::new(region) }).map_err(|e| NodeError::Input(e.to_string()))?;
+            Ok(Outputs::new().with("slab", value(g)))
         },
     )
 }

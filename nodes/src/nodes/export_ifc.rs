@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ExportIFC", 2)
+        NodeSpec::new("ExportIFC", 3)
             .name("Export IFC")
             .category("Output")
             .doc("Writes an IFC4 (ADD2 TC1) file: project → site → building → storey, every element placed and contained; NURBS bodies as IfcAdvancedBrep on B-spline surfaces plus an IfcTriangulatedFaceSet fallback, meshes as IfcPolygonalFaceSet; materials with Pset_MaterialMechanical/Pset_MaterialCommon, property sets and catalogue links. GlobalIds are derived from names, so an unchanged graph writes a byte-identical file.")
@@ -37,7 +37,15 @@ pub fn node() -> Arc<dyn NodeType> {
             };
             let rep = export_ifc(&path, &model, &opts).map_err(|e| NodeError::File { path: path.clone(), message: e.to_string() })?;
             let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-            ctx.metric("ifc", serde_json::json!({ "elements": rep.elements.len(), "entities": rep.entities, "bytes": bytes }));
+            let per_element: Vec<serde_json::Value> = rep
+                .elements
+                .iter()
+                .map(|e| {
+                    let [lo, hi] = e.bbox;
+                    serde_json::json!({ "name": e.name, "global_id": e.global_id, "volume": e.volume, "area": e.area, "bbox": [[lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z]] })
+                })
+                .collect();
+            ctx.metric("ifc", serde_json::json!({ "elements": rep.elements.len(), "entities": rep.entities, "bytes": bytes, "per_element": per_element }));
             ctx.wrote(path);
             Ok(Outputs::new())
         },
