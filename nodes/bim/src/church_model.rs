@@ -1366,7 +1366,7 @@ pub fn slab_from_region(
             what: "points in the slab region",
         });
     }
-    let mut axis = |k: usize| -> Vec<f64> { pts.iter().map(|p| p[k]).collect() };
+    let axis = |k: usize| -> Vec<f64> { pts.iter().map(|p| p[k]).collect() };
     let (mut xs, mut ys, mut zs) = (axis(0), axis(1), axis(2));
     let (x0, x1) = (quantile(&mut xs, o.trim), quantile(&mut xs, 1.0 - o.trim));
     let (y0, y1) = (quantile(&mut ys, o.trim), quantile(&mut ys, 1.0 - o.trim));
