@@ -48,6 +48,7 @@ pub fn node_types() -> Vec<Arc<dyn NodeType>> {
         mesh_stats::node(),
         c2m::node(),
         c2m_table::node(),
+        export_table::node(),
         // Output
         save_point_cloud::node(),
         save_mesh::node(),

@@ -1,6 +1,7 @@
 //! ExportSTEP: elements' NURBS surfaces → STEP AP214 (closed shells as solids, open as surface models).
 
 use crate::bim_values::{ELEMENT, ElementValue};
+use crate::values::{REPORT, ReportValue};
 use montedoro_engine::builtin::FnNode;
 use montedoro_engine::{NodeError, NodeSpec, NodeType, Outputs, ParamSpec};
 use montedoro_exchange::step::{ShellKind, StepObject, StepOptions, export_step};
@@ -9,14 +10,15 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ExportSTEP", 1)
+        NodeSpec::new("ExportSTEP", 2)
             .name("Export STEP")
             .category("Output")
             .doc("Writes a STEP AP214 (AUTOMOTIVE_DESIGN) file in metres: one product per element, B_SPLINE_SURFACE_WITH_KNOTS in ADVANCED_FACEs, welded edges; a closed shell as MANIFOLD_SOLID_BREP, an open one as SHELL_BASED_SURFACE_MODEL. For FEM pre-processors (gmsh, Abaqus/CAE, Midas).")
             .multi_input("elements", ELEMENT, "Elements with NURBS surfaces (e.g. from ToNURBS → AssignMaterial).")
             .param(ParamSpec::output_path("path", "out/model.step", "Output file, relative to the graph file. Default out/model.step."))
             .param(ParamSpec::choice("shell", &["auto", "closed", "open"], "auto", "`auto` detects closed shells; `closed`/`open` force it. Default auto."))
-            .param(ParamSpec::float("weld_tolerance", 1e-6, 0.0, 0.1, "Distance under which patch corners and edges are shared, metres. Default 1e-6.")),
+            .param(ParamSpec::float("weld_tolerance", 1e-6, 0.0, 0.1, "Distance under which patch corners and edges are shared, metres. Default 1e-6."))
+            .output("report", REPORT, "Objects, surfaces, control points, entities, bytes and write time (for ExportTable)."),
         |ctx, i, p| {
             let shell = match p.str("shell") {
                 "closed" => ShellKind::Closed,
@@ -42,10 +44,16 @@ pub fn node() -> Arc<dyn NodeType> {
             let t0 = std::time::Instant::now();
             let rep = export_step(&path, &objects, &opts).map_err(|e| NodeError::File { path: path.clone(), message: e.to_string() })?;
             let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+            let seconds = t0.elapsed().as_secs_f64();
             let surfaces: usize = objects.iter().map(|o| o.surfaces.len()).sum();
-            ctx.metric("step", serde_json::json!({ "objects": rep.objects.len(), "surfaces": surfaces, "entities": rep.entities, "bytes": bytes, "seconds": t0.elapsed().as_secs_f64() }));
+            let cps: usize = objects.iter().flat_map(|o| &o.surfaces).map(|s| s.control_points().len()).sum();
+            // The report (an output, hashed) leaves out the time so an unchanged model stays cached.
+            let report = serde_json::json!({ "objects": rep.objects.len(), "surfaces": surfaces, "control_points": cps, "entities": rep.entities, "bytes": bytes });
+            let mut metric = report.clone();
+            metric["seconds"] = serde_json::json!(seconds);
+            ctx.metric("step", metric);
             ctx.wrote(path);
-            Ok(Outputs::new())
+            Ok(Outputs::new().with("report", ReportValue(report)))
         },
     )
 }

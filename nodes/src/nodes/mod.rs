@@ -10,6 +10,7 @@ pub mod decimate;
 pub mod export_fem;
 pub mod export_ifc;
 pub mod export_step;
+pub mod export_table;
 pub mod load_mesh;
 pub mod load_point_cloud;
 pub mod merge;
