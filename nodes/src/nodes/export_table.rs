@@ -19,7 +19,7 @@ pub fn render(rows: &[&serde_json::Value], labels: &[String]) -> String {
             .unwrap_or_else(|| format!("export {}", k + 1));
         let surfaces = r["surfaces"].as_u64().unwrap_or(0);
         let bytes = r["bytes"].as_u64().unwrap_or(0);
-        let per = if surfaces > 0 { bytes / surfaces } else { 0 };
+        let per = bytes.checked_div(surfaces).unwrap_or(0);
         s.push_str(&format!(
             "| {label} | {surfaces} | {} | {:.2} | {per} |\n",
             r["control_points"],
