@@ -469,7 +469,6 @@ impl<'a> RunCtx<'a> {
             }
         }
         let key = Hash(*kh.finalize().as_bytes());
-        let output_names: Vec<&str> = spec.outputs.iter().map(|o| o.name).collect();
 
         if spec.caching == Caching::Pure
             && let Some((e, from)) = self.engine.lookup(&key, &mut warnings)
@@ -564,6 +563,7 @@ impl<'a> RunCtx<'a> {
             metrics,
         });
         if spec.caching == Caching::Pure {
+            let output_names: Vec<&str> = spec.outputs.iter().map(|o| o.name).collect();
             self.engine
                 .store_entry(&key, spec.id, &output_names, &e, &mut warnings);
             lock(self.used).insert(key);
