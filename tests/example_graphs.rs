@@ -31,8 +31,8 @@ fn church_graph_models_every_part_and_reruns_only_what_spacing_touches() {
     assert!(r.ok(), "{}", r.one_line());
     let ifc = r.node("ifc").unwrap();
     assert_eq!(
-        ifc.metrics["ifc"]["elements"], 10,
-        "façade, apse, south, north walls, two pitches, arch, altar, floor, plaster"
+        ifc.metrics["ifc"]["elements"], 11,
+        "façade, bell gable, apse, south, north walls, two pitches, arch, altar, floor, plaster"
     );
     assert!(dir.path().join("out/church.ifc").exists());
     // Every element lies within the scan noise (σ = 3 mm) of the survey points near it.
@@ -66,6 +66,7 @@ fn church_graph_models_every_part_and_reruns_only_what_spacing_touches() {
         &["sections.spacing=0.12"],
     );
     let computed: BTreeSet<&str> = r2.ids_with(Status::Computed).into_iter().collect();
+    // (The bell gable is validated separately below: its arched openings are modelled coarsely.)
     let expected: BTreeSet<&str> = [
         "sections",
         "interior_face",

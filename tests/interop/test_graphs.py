@@ -84,7 +84,7 @@ def test_church_ifc_validates_and_every_part_meshes(church):
     f, products = products_mesh(path)
     classes = {name: p.is_a() for name, (p, _) in products.items()}
     assert classes == {
-        "Façade": "IfcWall", "Apse wall": "IfcWall", "South wall": "IfcWall", "North wall": "IfcWall",
+        "Façade": "IfcWall", "Bell gable": "IfcWall", "Apse wall": "IfcWall", "South wall": "IfcWall", "North wall": "IfcWall",
         "Roof, south pitch": "IfcRoof", "Roof, north pitch": "IfcRoof", "Portal arch": "IfcBeam",
         "Altar": "IfcFurniture", "Floor": "IfcSlab", "Interior plaster": "IfcCovering",
     }

@@ -128,6 +128,9 @@ pub struct WallOptions {
     pub raster_cell: f64,
     /// Smallest opening kept (m²). Default 0.1.
     pub min_opening_area: f64,
+    /// Walls rising above this height are split there into the wall and a separate upper
+    /// element named `…_upper` (a bell gable on a façade). Default `None` (no split).
+    pub split_height: Option<f64>,
 }
 
 impl Default for WallOptions {
@@ -149,8 +152,43 @@ impl Default for WallOptions {
             face_band: 0.03,
             raster_cell: 0.1,
             min_opening_area: 0.1,
+            split_height: None,
         }
     }
+}
+
+/// Sutherland–Hodgman clip of a polygon (in a wall plane's coordinates, `y` = height) to the
+/// half-plane below (`below`) or above `h`. Exact for outlines whose part on each side is one
+/// piece, like a façade with a bell gable standing on its flat top.
+fn clip_at_height(poly: &[DVec2], h: f64, below: bool) -> Vec<DVec2> {
+    let inside = |q: DVec2| if below { q.y <= h } else { q.y >= h };
+    let mut out = Vec::with_capacity(poly.len() + 2);
+    for k in 0..poly.len() {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        let (ia, ib) = (inside(a), inside(b));
+        if ia {
+            out.push(a);
+        }
+        if ia != ib && (b.y - a.y).abs() > 1e-12 {
+            let t = (h - a.y) / (b.y - a.y);
+            out.push(a + (b - a) * t);
+        }
+    }
+    out.dedup_by(|x, y| x.distance(*y) < 1e-9);
+    if out.len() > 1 && out[0].distance(out[out.len() - 1]) < 1e-9 {
+        out.pop();
+    }
+    out
+}
+
+/// The area of a polygon (shoelace).
+fn polygon_area(poly: &[DVec2]) -> f64 {
+    let n = poly.len();
+    (0..n)
+        .map(|k| poly[k].perp_dot(poly[(k + 1) % n]))
+        .sum::<f64>()
+        .abs()
+        * 0.5
 }
 
 /// A straight wall found in plan: centre line, thickness and extent.
@@ -700,20 +738,65 @@ pub fn walls_from_sections(
             continue;
         };
         let depth = (-0.5 * thickness, 0.5 * thickness);
-        let solid = match solid_from_profile(&plane, &outline, &openings, depth) {
-            Ok(s) => s,
-            // Openings that touch each other or the outline: model the wall without them.
-            Err(LoftError::Outline { .. }) => solid_from_profile(&plane, &outline, &[], depth)?,
-            Err(e) => return Err(e.into()),
+        let build = |outline: &[DVec2],
+                     openings: &[Vec<DVec2>]|
+         -> Result<crate::loft::Surface, ModelError> {
+            match solid_from_profile(&plane, outline, openings, depth) {
+                Ok(s) => Ok(s),
+                // Openings that touch each other or the outline: model the wall without them.
+                Err(LoftError::Outline { .. }) => {
+                    Ok(solid_from_profile(&plane, outline, &[], depth)?)
+                }
+                Err(e) => Err(e.into()),
+            }
         };
-        out.push(BimElementGeometry {
-            name: format!("wall_{k}"),
-            kind: ElementKind::Wall,
-            surfaces: solid.nurbs,
-            planar_faces: solid.planar_faces,
-            mesh: solid.mesh,
-            closed: true,
-        });
+        let top = outline
+            .iter()
+            .map(|q| q.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let bottom = outline.iter().map(|q| q.y).fold(f64::INFINITY, f64::min);
+        let split = o
+            .split_height
+            .filter(|&h| h > bottom + 0.1 && h < top - 0.1);
+        let mut parts = Vec::new();
+        match split {
+            None => parts.push((format!("wall_{k}"), build(&outline, &openings)?)),
+            Some(h) => {
+                let (lower, upper) = (
+                    clip_at_height(&outline, h, true),
+                    clip_at_height(&outline, h, false),
+                );
+                let side = |hole: &Vec<DVec2>, below: bool| {
+                    let (lo, hi) = hole
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
+                            (a.min(q.y), b.max(q.y))
+                        });
+                    if below { hi < h } else { lo > h }
+                };
+                let holes_lower: Vec<Vec<DVec2>> =
+                    openings.iter().filter(|x| side(x, true)).cloned().collect();
+                let holes_upper: Vec<Vec<DVec2>> = openings
+                    .iter()
+                    .filter(|x| side(x, false))
+                    .cloned()
+                    .collect();
+                parts.push((format!("wall_{k}"), build(&lower, &holes_lower)?));
+                if upper.len() >= 3 && polygon_area(&upper) > 0.01 {
+                    parts.push((format!("wall_{k}_upper"), build(&upper, &holes_upper)?));
+                }
+            }
+        }
+        for (name, solid) in parts {
+            out.push(BimElementGeometry {
+                name,
+                kind: ElementKind::Wall,
+                surfaces: solid.nurbs,
+                planar_faces: solid.planar_faces,
+                mesh: solid.mesh,
+                closed: true,
+            });
+        }
     }
     Ok(out)
 }

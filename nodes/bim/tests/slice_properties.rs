@@ -135,7 +135,8 @@ proptest! {
         prop_assert!(!self_intersects(&p.points_2d, true));
         for c in [DVec2::ZERO, DVec2::new(w, 0.0), DVec2::new(w, h), DVec2::new(0.0, h)] {
             let d = p.points_2d.iter().map(|q| q.distance(c)).fold(f64::INFINITY, f64::min);
-            prop_assert!(d < 0.03, "corner {} nearest vertex {}", c, d);
+            // Thinning (2 cm cells) and smoothing round a corner by up to about two cells.
+            prop_assert!(d < 0.045, "corner {} nearest vertex {}", c, d);
         }
         for q in &p.points_2d {
             prop_assert!(dist_to_curve(*q, &f) < 0.02, "vertex {} off by {}", q, dist_to_curve(*q, &f));

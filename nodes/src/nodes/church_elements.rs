@@ -27,7 +27,7 @@ fn value(g: BimElementGeometry) -> SurfaceValue {
 /// WallsFromSections.
 pub fn walls_node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("WallsFromSections", 1)
+        NodeSpec::new("WallsFromSections", 2)
             .name("Walls from sections")
             .category("BIM")
             .doc("Finds the walls of a hall from horizontal sections at a few heights: each wall's inner and outer faces as parallel profile pairs (its thickness), refined from the points, with its top outline and openings (doors, windows, rose) cut through; closed solids with NURBS side faces. A single hall gives four walls, output by side.")
@@ -37,16 +37,28 @@ pub fn walls_node() -> Arc<dyn NodeType> {
             .param(ParamSpec::float("gap", 0.2, 0.01, 5.0, "Largest gap bridged inside a profile, metres. Default 0.2."))
             .param(ParamSpec::float("min_thickness", 0.2, 0.01, 5.0, "Thinnest wall, metres. Default 0.2."))
             .param(ParamSpec::float("max_thickness", 1.5, 0.02, 10.0, "Thickest wall, metres. Default 1.5."))
+            .param(ParamSpec::float("split_height", 0.0, 0.0, 1e4, "Walls rising above this height are split there; the part above (a bell gable on the façade) comes out of `upper`. 0 (default) splits nothing."))
             .output("xmin", SURFACE, "The wall with the smallest x (the façade of the synthetic church).")
             .output("xmax", SURFACE, "The wall with the largest x (the apse wall).")
             .output("ymin", SURFACE, "The wall with the smallest y (south).")
-            .output("ymax", SURFACE, "The wall with the largest y (north)."),
+            .output("ymax", SURFACE, "The wall with the largest y (north).")
+            .output("upper", SURFACE, "The part above `split_height` of the wall that rises highest (the bell gable); empty when nothing is split."),
         |_, i, p| {
             let cloud = &i.get::<CloudValue>("cloud")?.0;
             let mut o = WallOptions { heights: p.floats("heights"), min_thickness: p.f64("min_thickness"), max_thickness: p.f64("max_thickness"), ..Default::default() };
             o.slice.slab_thickness = p.f64("slab");
             o.slice.gap = p.f64("gap");
-            let walls = walls_from_sections(cloud, &o).map_err(|e| NodeError::Input(e.to_string()))?;
+            o.split_height = (p.f64("split_height") > 0.0).then(|| p.f64("split_height"));
+            let all = walls_from_sections(cloud, &o).map_err(|e| NodeError::Input(e.to_string()))?;
+            let (uppers, walls): (Vec<_>, Vec<_>) = all.into_iter().partition(|w| w.name.ends_with("_upper"));
+            if o.split_height.is_some() && uppers.is_empty() {
+                return Err(NodeError::Input(format!("no wall rises above split_height {} m", p.f64("split_height"))));
+            }
+            let upper = uppers
+                .into_iter()
+                .max_by(|a, b| a.mesh.bbox().max.z.total_cmp(&b.mesh.bbox().max.z))
+                .map(value)
+                .unwrap_or(SurfaceValue { surfaces: Vec::new(), mesh: montedoro_geom::Mesh::default(), closed: false });
             if walls.len() < 4 {
                 return Err(NodeError::Input(format!("found {} walls; a hall needs 4 (check the section heights and slab)", walls.len())));
             }
@@ -59,7 +71,8 @@ pub fn walls_node() -> Arc<dyn NodeType> {
                 .with("xmin", pick(&|c| c.x))
                 .with("xmax", pick(&|c| -c.x))
                 .with("ymin", pick(&|c| c.y))
-                .with("ymax", pick(&|c| -c.y)))
+                .with("ymax", pick(&|c| -c.y))
+                .with("upper", upper))
         },
     )
 }
