@@ -1324,17 +1324,7 @@ pub fn box_from_region(
         o.floor_clearance,
         o.floor_clearance >= 0.0,
     )?;
-    let pts: Vec<DVec3> = cloud
-        .positions
-        .iter()
-        .copied()
-        .filter(|p| o.region.contains(*p))
-        .collect();
-    if pts.len() < 10 {
-        return Err(ModelError::NotFound {
-            what: "points in the box region",
-        });
-    }
+    let pts = region_points(cloud, &o.region, "points in the box region")?;
     let mut z: Vec<f64> = pts.iter().map(|p| p.z).collect();
     let z0 = quantile(&mut z, o.trim);
     let z1 = quantile(&mut z, 1.0 - o.trim);
@@ -1404,6 +1394,24 @@ pub fn box_from_region(
     })
 }
 
+/// The cloud's points inside `region`; at least 10, else `NotFound { what }`.
+fn region_points(
+    cloud: &PointCloud,
+    region: &Aabb,
+    what: &'static str,
+) -> Result<Vec<DVec3>, ModelError> {
+    let pts: Vec<DVec3> = cloud
+        .positions
+        .iter()
+        .copied()
+        .filter(|p| region.contains(*p))
+        .collect();
+    if pts.len() < 10 {
+        return Err(ModelError::NotFound { what });
+    }
+    Ok(pts)
+}
+
 /// Options of [`slab_from_region`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlabOptions {
@@ -1438,17 +1446,7 @@ pub fn slab_from_region(
         o.thickness,
         o.thickness > 0.0 && o.thickness.is_finite(),
     )?;
-    let pts: Vec<DVec3> = cloud
-        .positions
-        .iter()
-        .copied()
-        .filter(|p| o.region.contains(*p))
-        .collect();
-    if pts.len() < 10 {
-        return Err(ModelError::NotFound {
-            what: "points in the slab region",
-        });
-    }
+    let pts = region_points(cloud, &o.region, "points in the slab region")?;
     let axis = |k: usize| -> Vec<f64> { pts.iter().map(|p| p[k]).collect() };
     let (mut xs, mut ys, mut zs) = (axis(0), axis(1), axis(2));
     let (x0, x1) = (quantile(&mut xs, o.trim), quantile(&mut xs, 1.0 - o.trim));

@@ -1287,30 +1287,19 @@ pub fn write_ifc<W: Write>(
 
 /// Writes `model` to `path` atomically (temporary file in the same directory, then rename).
 pub fn export_ifc(path: &Path, model: &BimModel, opts: &IfcOptions) -> Result<IfcReport, IfcError> {
-    let mut result = None;
-    let io = montedoro_geom::io::atomic::write_atomic(path, |w| match write_ifc(w, model, opts) {
-        Ok(r) => {
-            result = Some(Ok(r));
-            Ok(())
-        }
-        Err(IfcError::P21(P21Error::Io(e))) => Err(e),
-        Err(e) => {
-            result = Some(Err(e));
-            Err(std::io::Error::other("export failed"))
-        }
-    });
-    match (io, result) {
-        (_, Some(Err(e))) => Err(e),
-        (Err(source), _) => Err(IfcError::Io {
-            path: path.to_path_buf(),
-            source,
-        }),
-        (Ok(()), Some(Ok(r))) => Ok(r),
-        (Ok(()), None) => Err(IfcError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::other("no report"),
-        }),
-    }
+    let io = |source| IfcError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    crate::p21::export_atomic(
+        path,
+        |w| write_ifc(w, model, opts),
+        |e| match e {
+            IfcError::P21(P21Error::Io(e)) => Ok(e),
+            e => Err(e),
+        },
+    )
+    .map_err(io)?
 }
 
 #[cfg(test)]

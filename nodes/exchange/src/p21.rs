@@ -420,6 +420,36 @@ impl<W: Write> P21Writer<W> {
     }
 }
 
+/// Runs `write` into `path` atomically (temporary file, then rename), keeping the writer's own
+/// error apart from I/O: `as_io` turns the writer's I/O error variant back into an
+/// `std::io::Error` and leaves other errors as they are. The outer `Err` is an I/O failure.
+pub fn export_atomic<R, E>(
+    path: &std::path::Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<R, E>,
+    as_io: impl FnOnce(E) -> Result<std::io::Error, E>,
+) -> Result<Result<R, E>, std::io::Error> {
+    let mut result = None;
+    let io = montedoro_geom::io::atomic::write_atomic(path, |w| match write(w) {
+        Ok(r) => {
+            result = Some(Ok(r));
+            Ok(())
+        }
+        Err(e) => match as_io(e) {
+            Ok(io) => Err(io),
+            Err(e) => {
+                result = Some(Err(e));
+                Err(std::io::Error::other("export failed"))
+            }
+        },
+    });
+    match (io, result) {
+        (_, Some(Err(e))) => Ok(Err(e)),
+        (Err(source), _) => Err(source),
+        (Ok(()), Some(Ok(r))) => Ok(Ok(r)),
+        (Ok(()), None) => Err(std::io::Error::other("the writer produced no report")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -539,31 +539,19 @@ pub fn export_step(
     objects: &[StepObject],
     opts: &StepOptions,
 ) -> Result<StepReport, StepError> {
-    let mut result = None;
-    let io =
-        montedoro_geom::io::atomic::write_atomic(path, |w| match write_step(w, objects, opts) {
-            Ok(r) => {
-                result = Some(Ok(r));
-                Ok(())
-            }
-            Err(StepError::P21(P21Error::Io(e))) => Err(e),
-            Err(e) => {
-                result = Some(Err(e));
-                Err(std::io::Error::other("export failed"))
-            }
-        });
-    match (io, result) {
-        (_, Some(Err(e))) => Err(e),
-        (Err(source), _) => Err(StepError::Io {
-            path: path.to_path_buf(),
-            source,
-        }),
-        (Ok(()), Some(Ok(r))) => Ok(r),
-        (Ok(()), None) => Err(StepError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::other("no report"),
-        }),
-    }
+    let io = |source| StepError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    crate::p21::export_atomic(
+        path,
+        |w| write_step(w, objects, opts),
+        |e| match e {
+            StepError::P21(P21Error::Io(e)) => Ok(e),
+            e => Err(e),
+        },
+    )
+    .map_err(io)?
 }
 
 #[cfg(test)]
