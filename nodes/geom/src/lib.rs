@@ -25,3 +25,4 @@ pub mod render;
 pub mod rng;
 pub mod spatial;
 pub mod synthetic;
+pub mod union_find;

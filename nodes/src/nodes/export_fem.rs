@@ -52,34 +52,22 @@ fn supported_only(
     ctx: &mut montedoro_engine::EvalContext<'_>,
 ) -> montedoro_geom::Mesh {
     let n = mesh.positions.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
+    let mut sets = montedoro_geom::union_find::UnionFind::new(n);
     for f in mesh.faces.iter() {
-        let a = find(&mut parent, f[0] as usize);
         for &v in &f[1..] {
-            let b = find(&mut parent, v as usize);
-            if a != b {
-                parent[b] = a;
-            }
+            sets.union(f[0], v);
         }
     }
     let mut supported = vec![false; n];
     for v in 0..n {
         if mesh.origin.z + mesh.positions[v].z < z_fix {
-            let r = find(&mut parent, v);
-            supported[r] = true;
+            supported[sets.find(v as u32) as usize] = true;
         }
     }
     let keep: Vec<bool> = mesh
         .faces
         .iter()
-        .map(|f| supported[find(&mut parent, f[0] as usize)])
+        .map(|f| supported[sets.find(f[0]) as usize])
         .collect();
     let dropped = keep.iter().filter(|k| !**k).count();
     if dropped == 0 {

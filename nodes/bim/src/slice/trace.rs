@@ -6,6 +6,7 @@
 use super::SliceOptions;
 use crate::geom2d::Grid2;
 use glam::DVec2;
+use montedoro_geom::union_find::UnionFind;
 
 /// An ordered skeleton of one profile, before simplification.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,30 +23,6 @@ pub(crate) struct RawProfile {
 pub(crate) struct Traced {
     pub profiles: Vec<RawProfile>,
     pub rejected: usize,
-}
-
-struct UnionFind(Vec<u32>);
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        Self((0..n as u32).collect())
-    }
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.0[x as usize] != x {
-            let p = self.0[x as usize];
-            self.0[x as usize] = self.0[p as usize];
-            x = p;
-        }
-        x
-    }
-    fn union(&mut self, a: u32, b: u32) -> bool {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra == rb {
-            return false;
-        }
-        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-        self.0[hi as usize] = lo;
-        true
-    }
 }
 
 /// Marks points whose k-th neighbour distance exceeds `ratio` times the median of their

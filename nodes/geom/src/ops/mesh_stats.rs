@@ -14,6 +14,7 @@
 //!   relative to the bounding-box centre; it is independent of that choice only when closed.
 
 use crate::mesh::MeshError;
+use crate::union_find::UnionFind;
 use crate::{Aabb, Mesh};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -61,29 +62,6 @@ pub struct MeshStats {
     pub unreferenced_vertices: usize,
     /// Bounding box of the (local) positions.
     pub bbox: Aabb,
-}
-
-struct UnionFind(Vec<u32>);
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        Self((0..n as u32).collect())
-    }
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.0[x as usize] != x {
-            let p = self.0[x as usize];
-            self.0[x as usize] = self.0[p as usize];
-            x = p;
-        }
-        x
-    }
-    fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-            self.0[hi as usize] = lo;
-        }
-    }
 }
 
 /// One face side of an undirected edge: endpoints `lo < hi`, the face corners at `lo` and at
