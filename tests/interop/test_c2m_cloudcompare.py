@@ -20,6 +20,7 @@ DATA = (ROOT / ".." / "shared" / "data").resolve()
 BUNNY = DATA / "stanford_bunny"
 SCANS = ["bun000", "bun045", "bun090", "bun180", "bun270", "bun315", "chin", "ear_back", "top2", "top3"]
 TOL = 1e-5  # of the mesh bbox diagonal
+CC_LEVEL = 8  # CloudCompare's -OCTREE_LEVEL, given to both tools so ties are broken alike
 
 
 def _require_data():
@@ -117,22 +118,26 @@ def aligned_scan(name):
     return p @ r + t  # R⁻¹·p = Rᵀ·p, row-vector form p·R
 
 
-def run_cc(cc, cloud_ply, mesh_ply, work):
+def run_cc(cc, cloud_ply, mesh_ply, work, level=None):
     out = work / "c2m.asc"
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
     cmd = [cc, "-SILENT", "-AUTO_SAVE", "OFF", "-NO_TIMESTAMP", "-C_EXPORT_FMT", "ASC", "-PREC", "12",
-           "-SEP", "SPACE", "-ADD_HEADER", "-O", str(cloud_ply), "-O", str(mesh_ply), "-C2M_DIST",
-           "-SAVE_CLOUDS", "FILE", str(out)]
+           "-SEP", "SPACE", "-ADD_HEADER", "-O", str(cloud_ply), "-O", str(mesh_ply), "-C2M_DIST"]
+    if level is not None:
+        cmd += ["-OCTREE_LEVEL", str(level)]
+    cmd += ["-SAVE_CLOUDS", "FILE", str(out)]
     subprocess.run(cmd, env=env, cwd=work, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=300)
     rows = [l for l in out.read_text().splitlines() if l and not l.startswith("//")]
     return np.array([[float(v) for v in r.split()] for r in rows])[:, 3]
 
 
-def run_ours(cli, cloud, mesh, work, conf=None):
+def run_ours(cli, cloud, mesh, work, conf=None, level=None):
     js, dist = work / "ours.json", work / "ours.f64"
     cmd = [str(cli), str(cloud), str(mesh), "--json", str(js), "--distances", str(dist)]
     if conf:
         cmd += ["--conf", str(conf)]
+    if level is not None:
+        cmd += ["--cc-octree-level", str(level)]
     subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
     feature = np.fromfile(dist.with_suffix(".feature"), dtype="u1")
     return json.loads(js.read_text()), np.fromfile(dist, dtype="<f8"), feature
@@ -157,13 +162,15 @@ def read_ply_faces(path):
     return np.asarray(trimesh.load(path, process=False, force="mesh").faces)
 
 
-def compare(label, ours_json, ours_d, feature, cc_d, o3d_d, diag):
+def compare(label, ours_json, ours_d, feature, cc_d, o3d_d, diag, same_level=False):
     """Asserts agreement with CloudCompare (signed) and open3d (unsigned).
 
     Signed statistics must agree on the whole cloud when the sign is unambiguous. Where the
-    closest feature is an edge or vertex (feature != 0), the two tools may sign by different
-    incident triangles (CloudCompare takes the first its octree visits); those points must agree
-    in |d|, and the whole-cloud statistics must agree once their signs are taken from CC.
+    closest feature is an edge or vertex (feature != 0) shared by triangles on both sides, the
+    sign depends on which triangle wins the tie: CloudCompare takes the first its octree visits.
+    With `same_level` both tools ran with the same octree level (ours in CloudCompare tie mode),
+    so every sign and the reported statistics themselves must agree. Otherwise those points must
+    agree in |d|, and the whole-cloud statistics must agree once their signs are taken from CC.
     """
     n = len(cc_d)
     assert len(ours_d) == n, f"{label}: {len(ours_d)} vs {n} points"
@@ -186,14 +193,20 @@ def compare(label, ours_json, ours_d, feature, cc_d, o3d_d, diag):
     assert o3d_diff.max() <= TOL * diag
     # Signs: identical wherever the closest point is inside a triangle.
     assert int((flips & face).sum()) == 0, f"{label}: sign differs on face-interior points"
+    if same_level:
+        # Same level, same tie rule: every sign agrees where both found the same distance. (CC's
+        # octree search can stop at a slightly farther triangle, e.g. bunny ear_back point 31672:
+        # CC 0.26842 mm, exact 0.25867 mm; such points may carry that triangle's sign.)
+        same_d = per_point <= 1e-6 * diag
+        assert int((flips & same_d).sum()) == 0, f"{label}: signs differ at the same octree level"
     # Whole-cloud signed statistics, with CC's sign on the ambiguous points.
     fixed = np.where(face, ours_d, np.sign(cc_d) * np.abs(ours_d))
     for k, f in (("mean", np.mean), ("std", np.std), ("max", np.max), ("min", np.min)):
         assert abs(f(fixed) - cc[k]) <= TOL * diag, f"{label}: {k} {f(fixed)} vs CC {cc[k]}"
     # Our own reported statistics are those of our per-point distances.
     assert abs(s["mean"] - ours_d.mean()) <= 1e-12 * diag and abs(s["max"] - ours_d.max()) <= 1e-12 * diag
-    # Where no sign is ambiguous the reported statistics themselves match CC.
-    if int(flips.sum()) == 0:
+    # Where no sign is ambiguous, or ties are broken alike, the reported statistics match CC.
+    if same_level or int(flips.sum()) == 0:
         for k in ("mean", "std", "max"):
             assert abs(s[k] - cc[k]) <= TOL * diag, f"{label}: {k} ours {s[k]} CC {cc[k]}"
     return int(flips.sum())
@@ -206,16 +219,17 @@ def test_bunny_scan_against_cloudcompare_and_open3d(scan, cli, cloudcompare, tmp
     pts = aligned_scan(scan)
     cloud_ply = tmp_path / f"{scan}_aligned.ply"
     write_ply_points(cloud_ply, pts)
-    cc_d = run_cc(cloudcompare, cloud_ply, mesh, tmp_path)
+    cc_d = run_cc(cloudcompare, cloud_ply, mesh, tmp_path, level=CC_LEVEL)
     ours_json, ours_d, feature = run_ours(cli, BUNNY / "data" / f"{scan}.ply", mesh, tmp_path,
-                                          conf=BUNNY / "data" / "bun.conf")
+                                          conf=BUNNY / "data" / "bun.conf", level=CC_LEVEL)
     diag = ours_json["mesh_bbox_diagonal"]
-    compare(scan, ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts), diag)
+    compare(scan, ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts), diag, same_level=True)
     # The aligned scans sit on the reconstruction: mean |d| well under a millimetre.
     assert ours_json["stats"]["mean_abs"] < 1e-3
 
 
-def test_sceaux_castle_against_cloudcompare_and_open3d(cli, cloudcompare, tmp_path):
+@pytest.mark.parametrize("level", [6, CC_LEVEL, 9])
+def test_sceaux_castle_against_cloudcompare_and_open3d(level, cli, cloudcompare, tmp_path):
     _require_data()
     cloud = DATA / "buildings" / "sceaux_castle_sparse_sfm.ply"
     mesh = DATA / "buildings" / "sceaux_castle_mesh.ply"
@@ -226,11 +240,31 @@ def test_sceaux_castle_against_cloudcompare_and_open3d(cli, cloudcompare, tmp_pa
     write_ply_points(cloud_ply, pts - shift)
     mesh_ply = tmp_path / "mesh.ply"
     write_ply_mesh(mesh_ply, read_ply_vertices(mesh) - shift, read_ply_faces(mesh))
+    # The sparse SfM cloud has many far-off points closest to mesh vertices and edges where the
+    # sign is a tie between triangles (1,876 of 12,683; 46 of them flip with the default tie rule).
+    cc_d = run_cc(cloudcompare, cloud_ply, mesh_ply, tmp_path, level=level)
+    ours_json, ours_d, feature = run_ours(cli, cloud, mesh, tmp_path, level=level)
+    compare(f"sceaux L{level}", ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts),
+            ours_json["mesh_bbox_diagonal"], same_level=True)
+
+
+def test_sceaux_default_tie_rule_differs_only_at_edges_and_vertices(cli, cloudcompare, tmp_path):
+    """Without the CloudCompare tie mode (and with CloudCompare choosing its own level), signs may
+    differ only where the closest feature is an edge or vertex; statistics agree after adopting
+    CC's sign there."""
+    _require_data()
+    cloud = DATA / "buildings" / "sceaux_castle_sparse_sfm.ply"
+    mesh = DATA / "buildings" / "sceaux_castle_mesh.ply"
+    pts = read_ply_vertices(cloud)
+    shift = np.round(read_ply_vertices(mesh).mean(axis=0), 3)
+    cloud_ply = tmp_path / "cloud.ply"
+    write_ply_points(cloud_ply, pts - shift)
+    mesh_ply = tmp_path / "mesh.ply"
+    write_ply_mesh(mesh_ply, read_ply_vertices(mesh) - shift, read_ply_faces(mesh))
     cc_d = run_cc(cloudcompare, cloud_ply, mesh_ply, tmp_path)
     ours_json, ours_d, feature = run_ours(cli, cloud, mesh, tmp_path)
-    flips = compare("sceaux", ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts),
+    flips = compare("sceaux default", ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts),
                     ours_json["mesh_bbox_diagonal"])
-    # A sparse SfM cloud has far-off points closest to mesh vertices; only a few may differ.
     assert flips <= len(ours_d) // 100
 
 

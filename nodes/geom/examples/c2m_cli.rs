@@ -4,14 +4,17 @@
 //! ```text
 //! c2m_cli CLOUD MESH [--conf bun.conf] [--json OUT.json] [--png OUT.png]
 //!         [--distances OUT.f64] [--colored OUT.ply] [--max-dist M] [--bins N]
+//!         [--cc-octree-level L]
 //! ```
+//! `--cc-octree-level` breaks ties between equidistant triangles as CloudCompare's C2M with
+//! `-OCTREE_LEVEL L` does (see `SignMode::CloudCompare`).
 //! `--conf` aligns the cloud with a Stanford `bun.conf` line for the cloud's file name
 //! (`bmesh FILE tx ty tz qx qy qz qw`: aligned = R(q)⁻¹·p + t). `--distances` writes the signed
 //! distances as little-endian f64 and, beside them (`.feature`), one byte per point for the closest
 //! feature (0 face interior, 1 edge, 2 vertex). Several clouds may be given as `CLOUD1,CLOUD2,...`; they are
 //! aligned one by one and merged.
 
-use montedoro_geom::c2m::{C2mOptions, C2mResult, cloud_to_mesh};
+use montedoro_geom::c2m::{C2mOptions, C2mResult, SignMode, cloud_to_mesh};
 use montedoro_geom::spatial::Feature;
 use montedoro_geom::{DQuat, DVec3, PointCloud, io, render};
 use std::path::{Path, PathBuf};
@@ -28,6 +31,7 @@ struct Args {
     colored: Option<PathBuf>,
     max_dist: Option<f64>,
     bins: usize,
+    cc_level: Option<u8>,
 }
 
 fn parse() -> Result<Args, String> {
@@ -43,6 +47,7 @@ fn parse() -> Result<Args, String> {
         colored: None,
         max_dist: None,
         bins: 64,
+        cc_level: None,
     };
     while let Some(s) = it.next() {
         let mut val = || it.next().ok_or_else(|| format!("{s} needs a value"));
@@ -54,6 +59,7 @@ fn parse() -> Result<Args, String> {
             "--colored" => a.colored = Some(val()?.into()),
             "--max-dist" => a.max_dist = Some(val()?.parse().map_err(|e| format!("{e}"))?),
             "--bins" => a.bins = val()?.parse().map_err(|e| format!("{e}"))?,
+            "--cc-octree-level" => a.cc_level = Some(val()?.parse().map_err(|e| format!("{e}"))?),
             _ if s.starts_with("--") => return Err(format!("unknown option {s}")),
             _ => pos.push(s),
         }
@@ -110,6 +116,10 @@ fn run() -> Result<(), String> {
     let opts = C2mOptions {
         max_distance: a.max_dist,
         histogram_bins: a.bins,
+        sign: match a.cc_level {
+            Some(octree_level) => SignMode::CloudCompare { octree_level },
+            None => SignMode::ClosestTriangle,
+        },
         ..Default::default()
     };
     let t1 = Instant::now();

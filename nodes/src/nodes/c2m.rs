@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("C2M", 1)
+        NodeSpec::new("C2M", 2)
             .name("Cloud-to-mesh distance")
             .category("Validation")
             .doc("Distance from every survey point to the closest point of the mesh, signed by the closest triangle's side as CloudCompare does. Reports count, mean, std, min, max, RMS, mean |d|, p50/p90/p95/p99 and the share within each threshold; draws a histogram PNG; outputs the cloud coloured by distance with scalar fields c2m_signed and c2m_abs.")
@@ -20,6 +20,7 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::int("bins", 64, 1, 100_000, "Histogram bins. Default 64."))
             .param(ParamSpec::float("only_within", 0.0, 0.0, 1e6, "Statistics only over points within this distance of the mesh, metres — the survey points of the element being validated, when the cloud covers a whole building (CloudCompare users crop first). 0 = every point (default)."))
             .param(ParamSpec::bool("signed", true, "Signed distances (true, default) or unsigned."))
+            .param(ParamSpec::int("cc_octree_level", 0, 0, 10, "Where a point is equally close to triangles on both sides of an edge or vertex, sign it as CloudCompare's C2M does with this octree level (its -OCTREE_LEVEL; CloudCompare's GUI shows the level it chose), so signed statistics match CloudCompare's exactly. 0 (default): the lowest-numbered triangle decides."))
             .param(ParamSpec::text("histogram", "", "PNG file for the histogram picture, relative to the graph file; empty (default) for none."))
             .output("cloud", POINT_CLOUD, "The cloud coloured by distance, with scalar fields c2m_signed and c2m_abs.")
             .output("stats", REPORT, "The statistics (signed and unsigned)."),
@@ -30,7 +31,11 @@ pub fn node() -> Arc<dyn NodeType> {
                 thresholds: p.floats("thresholds"),
                 max_distance: (p.f64("max_distance") > 0.0).then(|| p.f64("max_distance")),
                 histogram_bins: p.usize("bins"),
-                sign: if p.bool("signed") { SignMode::ClosestTriangle } else { SignMode::Unsigned },
+                sign: match (p.bool("signed"), p.usize("cc_octree_level")) {
+                    (false, _) => SignMode::Unsigned,
+                    (true, 0) => SignMode::ClosestTriangle,
+                    (true, l) => SignMode::CloudCompare { octree_level: l as u8 },
+                },
             };
             ctx.progress(0.0, "building BVH and querying");
             let mut r = cloud_to_mesh(cloud, mesh, &opts).map_err(|e| NodeError::Input(e.to_string()))?;

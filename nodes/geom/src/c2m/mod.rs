@@ -8,12 +8,15 @@
 //! distance is negative when the point lies behind the plane of the closest triangle
 //! (`(p − v0)·((v1 − v0)×(v2 − v0)) < 0`), positive otherwise — also when the closest feature is an
 //! edge or a vertex of that triangle. Among triangles at exactly the same distance the one with the
-//! smallest fan-order index is taken (CloudCompare takes whichever its octree visits first, so the
-//! two can differ in sign on points equidistant from two triangles of a concave edge).
+//! smallest fan-order index is taken. CloudCompare takes whichever its octree visits first, so the
+//! two can differ in sign on points equidistant from triangles of a concave edge or vertex;
+//! [`SignMode::CloudCompare`] reproduces CloudCompare's choice for a given octree level (see
+//! `cc_ties`), so the signed statistics match it exactly.
 //!
 //! Results are identical for any thread count: per-point work is independent and every sum is
 //! reduced in fixed-size chunks in a fixed order.
 
+mod cc_ties;
 mod stats;
 
 pub use stats::{C2mHistogram, C2mStats};
@@ -31,6 +34,13 @@ pub enum SignMode {
     /// Sign of the point's side of the closest triangle's plane (CloudCompare 2.11). Default.
     #[default]
     ClosestTriangle,
+    /// As [`SignMode::ClosestTriangle`], but ties between equidistant triangles are broken the
+    /// way CloudCompare 2.11's octree search at `octree_level` (1..=10, CloudCompare's
+    /// `-OCTREE_LEVEL`) breaks them.
+    CloudCompare {
+        /// CloudCompare's octree level.
+        octree_level: u8,
+    },
     /// All distances positive.
     Unsigned,
 }
@@ -153,6 +163,14 @@ fn check_options(opts: &C2mOptions) -> Result<(), C2mError> {
             value: m,
         });
     }
+    if let SignMode::CloudCompare { octree_level } = opts.sign
+        && !(1..=10).contains(&octree_level)
+    {
+        return Err(C2mError::InvalidOption {
+            option: "octree_level",
+            value: f64::from(octree_level),
+        });
+    }
     if opts.histogram_bins == 0 || opts.histogram_bins > 100_000 {
         return Err(C2mError::InvalidOption {
             option: "histogram_bins",
@@ -183,6 +201,18 @@ pub fn cloud_to_bvh(
     // Visit points in Morton order (cache-friendly, and each query starts from the previous
     // point's triangle); results are scattered back and do not depend on the order.
     let order = morton_order(&cloud.positions);
+    let cc_grid = match opts.sign {
+        SignMode::CloudCompare { octree_level } => {
+            let mut union = crate::Aabb::from_points(&cloud.positions);
+            union.min += shift;
+            union.max += shift;
+            let mesh_box = bvh.bbox();
+            union.grow(mesh_box.min);
+            union.grow(mesh_box.max);
+            Some(cc_ties::CcGrid::new(union, octree_level))
+        }
+        _ => None,
+    };
     let mut per_point: Vec<PointResult> = vec![(0.0, 0.0, u32::MAX, Feature::Face); cloud.len()];
     let computed: Vec<Vec<(usize, PointResult)>> = order
         .par_chunks(512)
@@ -196,14 +226,18 @@ pub fn cloud_to_bvh(
                         Some(cp) => {
                             hint = Some(cp.triangle);
                             let d = cp.distance_squared.sqrt();
-                            let s = match opts.sign {
-                                SignMode::ClosestTriangle => match bvh.triangle(cp.triangle) {
-                                    Some([a, b, c]) if (q - a).dot((b - a).cross(c - a)) < 0.0 => {
-                                        -d
-                                    }
-                                    _ => d,
-                                },
-                                SignMode::Unsigned => d,
+                            let side = |t: usize| match bvh.triangle(t) {
+                                Some([a, b, c]) if (q - a).dot((b - a).cross(c - a)) < 0.0 => -d,
+                                _ => d,
+                            };
+                            let s = match (opts.sign, &cc_grid) {
+                                (SignMode::Unsigned, _) => d,
+                                (SignMode::CloudCompare { .. }, Some(grid))
+                                    if cp.feature != Feature::Face =>
+                                {
+                                    side(cc_tie_winner(bvh, grid, q, d, cp.triangle))
+                                }
+                                _ => side(cp.triangle),
                             };
                             (s, d, cp.triangle as u32, cp.feature)
                         }
@@ -233,6 +267,36 @@ pub fn cloud_to_bvh(
         unsigned_stats,
         histogram,
     })
+}
+
+/// The triangle CloudCompare keeps among those at distance `d` of `q` (`closest` is ours).
+fn cc_tie_winner(
+    bvh: &TriangleBvh,
+    grid: &cc_ties::CcGrid,
+    q: glam::DVec3,
+    d: f64,
+    closest: usize,
+) -> usize {
+    // CloudCompare compares 32-bit distances: triangles whose distance rounds to the same float
+    // are tied for it.
+    let tied = |t: usize| {
+        bvh.triangle(t).is_some_and(|[a, b, c]| {
+            let dt = crate::spatial::closest_point_on_triangle(q, a, b, c)
+                .0
+                .distance(q);
+            dt as f32 == d as f32 || (dt - d).abs() <= 1e-12 * d.max(1.0)
+        })
+    };
+    let pc = grid.cell_of(q);
+    bvh.triangles_within(q, d * (1.0 + 1e-6) + 1e-12)
+        .into_iter()
+        .filter(|&t| tied(t))
+        .filter_map(|t| {
+            bvh.triangle(t)
+                .map(|tri| (grid.tie_key(pc, &tri, t as u32), t))
+        })
+        .min()
+        .map_or(closest, |(_, t)| t)
 }
 
 impl C2mResult {
