@@ -320,6 +320,44 @@ fn nan_coordinates_are_errors_with_the_index() {
 }
 
 #[test]
+fn nan_in_a_large_binary_cloud_names_the_first_bad_vertex() {
+    // Large enough for the parallel fast path (x y z float + uchar rgb).
+    let n = 300_000usize;
+    let mut bin = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {n}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n"
+    )
+    .into_bytes();
+    let body = bin.len();
+    for i in 0..n {
+        let x = if i == 250_001 || i == 299_000 {
+            f32::NAN
+        } else {
+            i as f32
+        };
+        for v in [x, 1.0, 2.0] {
+            bin.extend_from_slice(&v.to_le_bytes());
+        }
+        bin.extend_from_slice(&[1, 2, 3]);
+    }
+    let e = read_cloud_bytes(&bin, Format::Ply).expect_err("nan");
+    assert!(e.to_string().contains("vertex 250001"), "{e}");
+    assert!(
+        e.to_string()
+            .contains(&format!("byte {}", body + 250_001 * 15)),
+        "{e}"
+    );
+    // Without the NaNs the same layout reads back exactly.
+    for i in [250_001usize, 299_000] {
+        bin[body + i * 15..body + i * 15 + 4].copy_from_slice(&(i as f32).to_le_bytes());
+    }
+    let c = read_cloud_bytes(&bin, Format::Ply).expect("clean");
+    assert_eq!(c.len(), n);
+    let p = c.positions[123_457] + c.origin;
+    assert_eq!(p, DVec3::new(123_457.0, 1.0, 2.0));
+    assert_eq!(c.colors.as_ref().map(|v| v[299_999]), Some([1, 2, 3]));
+}
+
+#[test]
 fn bad_headers_and_counts() {
     let cases: &[(&[u8], &str)] = &[
         (b"ply\nformat foo 1.0\nend_header\n", "line 2: unknown PLY format"),

@@ -65,8 +65,10 @@ pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointClo
             ),
         ));
     }
-    // Batches of at most ~8 MiB of records, whatever the declared record length.
-    let batch = BATCH.min(((8 << 20) / record_len).max(1));
+    // Batches of at most ~8 MiB of records, whatever the declared record length; LAZ batches
+    // are larger (~128 MiB) so that the parallel decompressor gets whole chunks to share out.
+    let budget = if pf.is_compressed { 128 << 20 } else { 8 << 20 };
+    let batch = if pf.is_compressed { BATCH << 4 } else { BATCH }.min((budget / record_len).max(1));
     while read < declared {
         let pd = reader
             .read_points(batch.min(declared - read))
@@ -80,40 +82,54 @@ pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointClo
             ));
         }
         let start = cloud.positions.len();
-        for (i, ((x, y), z)) in pd.x().zip(pd.y()).zip(pd.z()).enumerate() {
-            let a = DVec3::new(x, y, z);
-            if !a.is_finite() {
-                let at = read + i as u64;
-                return Err(IoError::parse(
-                    path,
-                    format,
-                    Position::Point(at),
-                    format!("point {at} has a non-finite coordinate"),
-                ));
-            }
-            if first {
-                if origin == DVec3::ZERO {
-                    origin = suggested_origin(a);
+        // Positions on one thread, the other columns on another.
+        let (positions, ()) = rayon::join(
+            || -> Result<Vec<DVec3>, u64> {
+                let mut out = Vec::with_capacity(pd.len());
+                for (i, ((x, y), z)) in pd.x().zip(pd.y()).zip(pd.z()).enumerate() {
+                    let a = DVec3::new(x, y, z);
+                    if !a.is_finite() {
+                        return Err(read + i as u64);
+                    }
+                    out.push(a);
                 }
-                first = false;
+                Ok(out)
+            },
+            || {
+                if let Some(v) = cloud.intensity.as_mut() {
+                    v.extend(pd.intensity().map(f32::from));
+                }
+                if let Some(v) = cloud.classification.as_mut() {
+                    v.extend(pd.classification());
+                }
+                if let Some(v) = cloud.scan_id.as_mut() {
+                    v.extend(pd.point_source_id().map(u32::from));
+                }
+                if has_color && let Some(rgb) = pd.rgb() {
+                    colors16.extend(rgb.map(|(r, g, b)| [r, g, b]));
+                }
+                if has_gps && let Some(t) = pd.gps_time() {
+                    gps.extend(t);
+                }
+            },
+        );
+        let positions = positions.map_err(|at| {
+            IoError::parse(
+                path,
+                format,
+                Position::Point(at),
+                format!("point {at} has a non-finite coordinate"),
+            )
+        })?;
+        if first && let Some(&a) = positions.first() {
+            if origin == DVec3::ZERO {
+                origin = suggested_origin(a);
             }
-            cloud.positions.push(a - origin);
+            first = false;
         }
-        if let Some(v) = cloud.intensity.as_mut() {
-            v.extend(pd.intensity().map(f32::from));
-        }
-        if let Some(v) = cloud.classification.as_mut() {
-            v.extend(pd.classification());
-        }
-        if let Some(v) = cloud.scan_id.as_mut() {
-            v.extend(pd.point_source_id().map(u32::from));
-        }
-        if has_color && let Some(rgb) = pd.rgb() {
-            colors16.extend(rgb.map(|(r, g, b)| [r, g, b]));
-        }
-        if has_gps && let Some(t) = pd.gps_time() {
-            gps.extend(t);
-        }
+        cloud
+            .positions
+            .extend(positions.iter().map(|&a| a - origin));
         read += (cloud.positions.len() - start) as u64;
     }
     cloud.origin = origin;

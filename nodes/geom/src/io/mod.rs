@@ -290,6 +290,31 @@ fn detect(path: &Path, bytes: &[u8]) -> Result<Format, IoError> {
 }
 
 fn read_all(path: &Path) -> Result<Vec<u8>, IoError> {
+    #[cfg(unix)]
+    {
+        use rayon::prelude::*;
+        use std::os::unix::fs::FileExt;
+        // Large files are read in parallel slices: the copy out of the page cache and the first
+        // touch of the buffer's pages are most of the cost of reading a binary cloud.
+        const PARALLEL_FROM: u64 = 64 << 20;
+        const SLICE: usize = 16 << 20;
+        let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+        let len = file.metadata().map_err(|e| IoError::io(path, e))?.len();
+        if len >= PARALLEL_FROM && file.metadata().is_ok_and(|m| m.is_file()) {
+            let n = usize::try_from(len).map_err(|_| {
+                IoError::io(
+                    path,
+                    std::io::Error::other("file too large for this machine"),
+                )
+            })?;
+            let mut buf = vec![0u8; n];
+            buf.par_chunks_mut(SLICE)
+                .enumerate()
+                .try_for_each(|(i, part)| file.read_exact_at(part, (i * SLICE) as u64))
+                .map_err(|e| IoError::io(path, e))?;
+            return Ok(buf);
+        }
+    }
     std::fs::read(path).map_err(|e| IoError::io(path, e))
 }
 

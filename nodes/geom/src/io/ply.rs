@@ -957,6 +957,48 @@ fn read_vertices_fixed(
         }
         Ok(out)
     };
+    if let Some(([ox, oy, oz], rgb)) = fast
+        && count >= PAR_MIN
+    {
+        // Large scanner clouds: decode straight into the final arrays in parallel (an indexed
+        // collect writes each slot once; no per-chunk vectors to append, no zero-fill pass).
+        let f = |rec: &[u8], o: usize| f32::from_le_bytes(arr::<4>(rec, o)) as f64;
+        let mut out = VertexOut::with_capacity(layout, 0);
+        let bad = std::sync::atomic::AtomicUsize::new(usize::MAX);
+        out.pos = recs
+            .par_chunks_exact(stride)
+            .enumerate()
+            .map(|(i, rec)| {
+                let p = DVec3::new(f(rec, ox), f(rec, oy), f(rec, oz));
+                if !p.is_finite() {
+                    bad.fetch_min(i, std::sync::atomic::Ordering::Relaxed);
+                }
+                p - origin
+            })
+            .collect();
+        let i = bad.into_inner();
+        if i != usize::MAX {
+            let p = out.pos[i] + origin;
+            return Err(perr(
+                path,
+                Position::Byte((h.body_start + start + i * stride) as u64),
+                format!(
+                    "vertex {i} has a non-finite coordinate ({}, {}, {})",
+                    p.x, p.y, p.z
+                ),
+            ));
+        }
+        if let Some([or, og, ob]) = rgb {
+            out.col = recs
+                .par_chunks_exact(stride)
+                .map(|rec| {
+                    let g = |o: usize| rec.get(o).copied().unwrap_or(0);
+                    [g(or), g(og), g(ob)]
+                })
+                .collect();
+        }
+        return Ok(out.into_cloud(layout, origin));
+    }
     let results: Vec<Result<VertexOut, (usize, DVec3)>> = if count >= PAR_MIN {
         recs.par_chunks(CHUNK * stride)
             .enumerate()
