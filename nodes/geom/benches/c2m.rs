@@ -91,3 +91,12 @@ fn knn_normals_1m_points() -> usize {
         .normals
         .map_or(0, |n| n.len())
 }
+
+/// PCA only (open3d's `estimate_normals` without `orient_normals_consistent_tangent_plane`).
+#[divan::bench(sample_count = 3)]
+fn knn_normals_1m_points_unoriented() -> usize {
+    let c = &scene().1;
+    estimate_normals(c, 10, Orientation::Unoriented)
+        .normals
+        .map_or(0, |n| n.len())
+}
