@@ -19,6 +19,7 @@ pub mod per_face;
 pub mod shapes;
 pub mod subdivide;
 pub mod topology;
+pub mod watertight;
 
 use glam::DVec3;
 use montedoro_geom::Mesh;

@@ -48,7 +48,7 @@ fn subdivided_cube_gives_six_surfaces() {
         "{:?}",
         r.report
     );
-    assert!(r.report.max_boundary_gap <= tol, "{:?}", r.report);
+    assert!(r.report.max_boundary_gap <= 1e-9, "{:?}", r.report);
     // Far less data than per-face, at about the same distance from the faceted mesh (checked below).
     let pf = to_nurbs(
         &mesh,
@@ -86,7 +86,7 @@ fn torus_without_singularities_is_cut_into_rectangles() {
         "{:?}",
         r.report
     );
-    assert!(r.report.max_boundary_gap <= tol, "{:?}", r.report);
+    assert!(r.report.max_boundary_gap <= 1e-9, "{:?}", r.report);
     // The tessellated surfaces stay close to the torus.
     let t = surfaces_to_mesh(&r, 1e-4).expect("tessellate");
     let worst = t
@@ -146,9 +146,9 @@ fn sphere_layout_with_many_singularities() {
         "{:?}",
         r.report
     );
-    // Known weakness: neighbouring fits are not yet constrained to common boundary curves; between boundary
-    // vertices of some neighbours they part by up to ~3 cm on this layout. Guard against getting worse.
-    assert!(r.report.max_boundary_gap <= 0.03, "{:?}", r.report);
+    // Neighbours share their boundary curves (also across T-junctions): the gap is rounding.
+    assert!(r.report.max_boundary_gap <= 1e-9, "{:?}", r.report);
+
 }
 
 #[test]
@@ -192,3 +192,4 @@ fn patches_are_deterministic() {
     assert_eq!(a.surfaces, b.surfaces);
     assert_eq!(a.patches, b.patches);
 }
+

@@ -1,0 +1,540 @@
+//! Watertight fitting of layout regions: neighbouring patches share their boundary curves exactly.
+//!
+//! 1. **Nodes** are the corners of every region. Each region side is cut at the nodes lying on it into
+//!    *segments* (vertex chains between two nodes); a segment is shared by the (at most two) regions along it,
+//!    also across T-junctions, where one region's side holds several of its neighbours' sides.
+//! 2. Every segment is fitted once: a clamped cubic B-spline through its end nodes, approximating its vertices
+//!    to the tolerance, with the vertices at equally spaced parameters.
+//! 3. A region's side curve is its segments joined end to end, segment `[a0, a1]` of a side of `n` quads on the
+//!    parameter interval `[a0/n, a1/n]` (C0 at T-junctions, where the knot is repeated). The u knot vector of the
+//!    surface is the union of its bottom and top curves' knots (both refined to it, which leaves them unchanged),
+//!    the v knot vector that of its left and right curves.
+//! 4. The control net's boundary ring is those four curves; the interior is the least-squares fit to the
+//!    region's vertex grid at parameters `(a/w, b/h)`. With the ring fixed, the normal equations of the interior
+//!    are the Kronecker product of the two directions' Gram matrices, so the fit is two banded solves. A tiny
+//!    ridge towards the Coons patch of the ring keeps under-determined nets (more knots than data) well posed.
+//! 5. Where a vertex deviates more than the tolerance, the spans holding it are halved (in the boundary curves
+//!    too, exactly) and the interior refitted.
+//!
+//! Two neighbours therefore evaluate the same segment curve along their shared boundary: the gap is rounding.
+
+use crate::layout::Region;
+use crate::topology::QuadTopology;
+use crate::{FaceCell, PatchInfo};
+use glam::DVec3;
+use montedoro_nurbs::banded::BandedMatrix;
+use montedoro_nurbs::basis::{basis_funs, find_span};
+use montedoro_nurbs::fit::{InterpolationSystem, LeastSquaresSystem, interpolate_with_params};
+use montedoro_nurbs::{NurbsCurve, NurbsError, NurbsSurface};
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+/// Degree in both directions.
+const P: usize = 3;
+/// Refinement rounds of the interior fit.
+const ROUNDS: usize = 8;
+
+/// One segment on a region side: the shared segment, whether the side runs it backwards, and its grid
+/// index range along the side.
+#[derive(Debug, Clone, Copy)]
+struct SegUse {
+    seg: usize,
+    reversed: bool,
+    a0: usize,
+    a1: usize,
+}
+
+/// A fitted region: its surface, what it stands for, and the cells of its quads.
+pub type FittedRegion = (NurbsSurface, PatchInfo, Vec<(u32, FaceCell)>);
+
+/// Vertex chain of side `side` of `r`, in the surface's parameter direction: 0 bottom (`v = 0`, along u),
+/// 1 top (`v = 1`), 2 left (`u = 0`, along v), 3 right (`u = 1`).
+fn side_chain(r: &Region, side: usize) -> Vec<u32> {
+    let g = |a: u32, b: u32| r.grid[(a * (r.h + 1) + b) as usize];
+    match side {
+        0 => (0..=r.w).map(|a| g(a, 0)).collect(),
+        1 => (0..=r.w).map(|a| g(a, r.h)).collect(),
+        2 => (0..=r.h).map(|b| g(0, b)).collect(),
+        _ => (0..=r.h).map(|b| g(r.w, b)).collect(),
+    }
+}
+
+fn region_corners(r: &Region) -> [u32; 4] {
+    let g = |a: u32, b: u32| r.grid[(a * (r.h + 1) + b) as usize];
+    [g(0, 0), g(r.w, 0), g(r.w, r.h), g(0, r.h)]
+}
+
+/// The shared boundary curves of a set of regions.
+pub struct Boundaries {
+    uses: Vec<[Vec<SegUse>; 4]>,
+    curves: Vec<Option<NurbsCurve>>,
+}
+
+impl Boundaries {
+    /// Cuts every region side into segments at the nodes and fits each segment once to `tol`.
+    pub fn new(topo: &QuadTopology, regions: &[Region], tol: f64) -> Self {
+        let mut node = vec![false; topo.positions.len()];
+        for r in regions {
+            for c in region_corners(r) {
+                node[c as usize] = true;
+            }
+        }
+        // Owners of every side edge: a segment is a maximal run of side edges with the same owners, so the two
+        // regions along it cut it at the same vertices even where their sides only overlap in part.
+        let chains: Vec<[Vec<u32>; 4]> = regions
+            .iter()
+            .map(|r| std::array::from_fn(|side| side_chain(r, side)))
+            .collect();
+        let key = |a: u32, b: u32| (a.min(b), a.max(b));
+        let mut owners: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::new();
+        for (ri, sides) in chains.iter().enumerate() {
+            for (side, chain) in sides.iter().enumerate() {
+                for w in chain.windows(2) {
+                    owners.entry(key(w[0], w[1])).or_default().push((ri as u32, side as u8));
+                }
+            }
+        }
+        for o in owners.values_mut() {
+            o.sort_unstable();
+        }
+        let mut index: HashMap<Vec<u32>, usize> = HashMap::new();
+        let mut segs: Vec<Vec<u32>> = Vec::new();
+        let mut uses = Vec::with_capacity(regions.len());
+        for sides in &chains {
+            let mut out_sides: [Vec<SegUse>; 4] = Default::default();
+            for (out, chain) in out_sides.iter_mut().zip(sides) {
+                let mut start = 0;
+                for k in 1..chain.len() {
+                    let last = k + 1 == chain.len();
+                    let change = !last
+                        && owners.get(&key(chain[k - 1], chain[k]))
+                            != owners.get(&key(chain[k], chain[k + 1]));
+                    if !(last || change || node[chain[k] as usize]) {
+                        continue;
+                    }
+                    let piece = &chain[start..=k];
+                    let back: Vec<u32> = piece.iter().rev().copied().collect();
+                    let (key, reversed) = if piece <= back.as_slice() {
+                        (piece.to_vec(), false)
+                    } else {
+                        (back, true)
+                    };
+                    let next = segs.len();
+                    let seg = *index.entry(key.clone()).or_insert(next);
+                    if seg == next {
+                        segs.push(key);
+                    }
+                    out.push(SegUse {
+                        seg,
+                        reversed,
+                        a0: start,
+                        a1: k,
+                    });
+                    start = k;
+                }
+            }
+            uses.push(out_sides);
+        }
+        let curves = segs
+            .par_iter()
+            .map(|chain| fit_segment(topo, chain, tol).ok())
+            .collect();
+        Self { uses, curves }
+    }
+
+    /// The four side curves of region `r` (index `ri`), each on `[0, 1]`.
+    fn sides(&self, ri: usize) -> Option<[NurbsCurve; 4]> {
+        let u = &self.uses[ri];
+        let c = |s: usize| side_curve(&u[s], &self.curves);
+        Some([c(0)?, c(1)?, c(2)?, c(3)?])
+    }
+}
+
+/// A clamped cubic through the chain's end vertices approximating the others to `tol`, vertex `k` of `n` at
+/// parameter `k/n` and every interior knot at one of those parameters. Grid-aligned knots keep the knot vectors
+/// of a patch's opposite sides (and their union) within the patch's own vertex parameters, so a patch never has
+/// more spans than quads.
+fn fit_segment(topo: &QuadTopology, chain: &[u32], tol: f64) -> Result<NurbsCurve, NurbsError> {
+    let pts: Vec<DVec3> = chain.iter().map(|&v| topo.positions[v as usize]).collect();
+    let n = pts.len() - 1;
+    if n < 3 {
+        let c = interpolate_with_params(&pts, &uniform(n), n)?;
+        return c.elevate_degree(P - n);
+    }
+    let params = uniform(n);
+    let knots_of = |inner: &[usize]| -> Vec<f64> {
+        let mut k = vec![0.0; P + 1];
+        k.extend(inner.iter().map(|&i| i as f64 / n as f64));
+        k.extend([1.0; P + 1]);
+        k
+    };
+    let mut inner: Vec<usize> = Vec::new();
+    loop {
+        if inner.len() + P + 1 > n {
+            // As many spans as the data allow: interpolation (its averaging knots are the parameters 2..n-2).
+            let knots = knots_of(&(2..=n - 2).collect::<Vec<_>>());
+            let pts_c = InterpolationSystem::new(&params, P, &knots)?.solve(&pts);
+            return NurbsCurve::new(P, knots, pts_c, None);
+        }
+        let knots = knots_of(&inner);
+        let count = inner.len() + P + 1;
+        let sys = LeastSquaresSystem::new(&params, P, &knots, count)?;
+        let curve = NurbsCurve::new(P, knots, sys.solve(&pts), None)?;
+        // Knot indices bounding every span, and the spans holding a vertex beyond the tolerance.
+        let mut bounds = vec![0usize];
+        bounds.extend_from_slice(&inner);
+        bounds.push(n);
+        let mut add = Vec::new();
+        let mut stuck = false;
+        for w in bounds.windows(2) {
+            let bad = (w[0]..=w[1]).any(|k| curve.point(params[k]).distance(pts[k]) > tol);
+            if bad {
+                if w[1] - w[0] >= 2 {
+                    add.push((w[0] + w[1]) / 2);
+                } else {
+                    stuck = true;
+                }
+            }
+        }
+        if add.is_empty() && !stuck {
+            return Ok(curve);
+        }
+        if add.is_empty() {
+            inner = (1..n).collect();
+            continue;
+        }
+        inner.extend(add);
+        inner.sort_unstable();
+        inner.dedup();
+    }
+}
+
+fn uniform(n: usize) -> Vec<f64> {
+    (0..=n).map(|k| k as f64 / n as f64).collect()
+}
+
+/// Joins a side's segments into one curve on `[0, 1]`, segment `[a0, a1]` of `n` on `[a0/n, a1/n]`.
+fn side_curve(uses: &[SegUse], curves: &[Option<NurbsCurve>]) -> Option<NurbsCurve> {
+    let n = uses.last()?.a1 as f64;
+    let mut knots: Vec<f64> = Vec::new();
+    let mut points: Vec<DVec3> = Vec::new();
+    for (k, u) in uses.iter().enumerate() {
+        let c = curves.get(u.seg)?.as_ref()?;
+        let c = if u.reversed { c.reversed() } else { c.clone() };
+        let (t0, t1) = (u.a0 as f64 / n, u.a1 as f64 / n);
+        let c = c.reparametrize(t0, t1).ok()?;
+        let kn = c.knots();
+        let inner = &kn[P + 1..kn.len() - P - 1];
+        if k == 0 {
+            knots.extend(std::iter::repeat_n(t0, P + 1));
+            points.extend_from_slice(c.control_points());
+        } else {
+            knots.extend(std::iter::repeat_n(t0, P));
+            points.extend_from_slice(&c.control_points()[1..]);
+        }
+        knots.extend_from_slice(inner);
+    }
+    knots.extend(std::iter::repeat_n(1.0, P + 1));
+    // Every knot is a grid parameter a/n in exact arithmetic; snap away the rounding of the reparametrisation
+    // so that the union with the opposite side is exact.
+    for k in &mut knots {
+        *k = (*k * n).round() / n;
+    }
+    NurbsCurve::new(P, knots, points, None).ok()
+}
+
+/// Sorted union of two clamped knot vectors, each value with its larger multiplicity.
+fn union_knots(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let x = match (a.get(i), b.get(j)) {
+            (Some(&x), Some(&y)) => x.min(y),
+            (Some(&x), None) | (None, Some(&x)) => x,
+            (None, None) => break,
+        };
+        let ma = a[i..].iter().take_while(|&&v| v == x).count();
+        let mb = b[j..].iter().take_while(|&&v| v == x).count();
+        out.extend(std::iter::repeat_n(x, ma.max(mb)));
+        i += ma;
+        j += mb;
+    }
+    out
+}
+
+/// Knots of `target` missing from `have` (both sorted), for refinement.
+fn missing_knots(have: &[f64], target: &[f64]) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    for &t in target {
+        if i < have.len() && have[i] == t {
+            i += 1;
+        } else {
+            out.push(t);
+        }
+    }
+    out
+}
+
+/// `c` refined to the knot vector `knots` (which must contain its own).
+fn refined(c: &NurbsCurve, knots: &[f64]) -> Option<NurbsCurve> {
+    c.refine_knots(&missing_knots(c.knots(), knots)).ok()
+}
+
+/// Non-zero basis functions of every data parameter: `(first index, values)`.
+fn basis_rows(knots: &[f64], count: usize, params: &[f64]) -> Vec<(usize, [f64; P + 1])> {
+    params
+        .iter()
+        .map(|&t| {
+            let span = find_span(count - 1, P, t, knots);
+            let mut v = [0.0; P + 1];
+            basis_funs(span, t, P, knots, &mut v);
+            (span - P, v)
+        })
+        .collect()
+}
+
+/// Interior block `[1, n-1)` of the Gram matrix `AᵀA + λI`, factored.
+fn interior_gram(rows: &[(usize, [f64; P + 1])], n: usize) -> Option<BandedMatrix> {
+    let mut g = vec![[0.0f64; 2 * P + 1]; n];
+    for (first, v) in rows {
+        for (a, &va) in v.iter().enumerate() {
+            for (b, &vb) in v.iter().enumerate() {
+                g[first + a][P + b - a] += va * vb;
+            }
+        }
+    }
+    let scale = g.iter().map(|r| r[P]).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
+    let m = n - 2;
+    let mut out = BandedMatrix::zeros(m, P, P);
+    for i in 1..n - 1 {
+        for (o, &val) in g[i].iter().enumerate() {
+            let j = (i + o) as isize - P as isize;
+            if j >= 1 && (j as usize) < n - 1 {
+                out.add(i - 1, j as usize - 1, val);
+            }
+        }
+        out.add(i - 1, i - 1, 1e-9 * scale);
+    }
+    out.factor().ok()?;
+    Some(out)
+}
+
+/// Greville abscissae of a cubic clamped knot vector on `[0, 1]`.
+fn greville(knots: &[f64], count: usize) -> Vec<f64> {
+    (0..count)
+        .map(|i| (knots[i + 1] + knots[i + 2] + knots[i + 3]) / 3.0)
+        .collect()
+}
+
+/// Fits region `ri` with its boundary fixed to the shared curves; `None` when a fit is impossible.
+pub fn fit_region(
+    topo: &QuadTopology,
+    r: &Region,
+    ri: usize,
+    bounds: &Boundaries,
+    tol: f64,
+) -> Option<FittedRegion> {
+    let [mut bottom, mut top, mut left, mut right] = bounds.sides(ri)?;
+    let (cu, cv) = (r.w as usize + 1, r.h as usize + 1);
+    let su: Vec<f64> = (0..cu).map(|a| a as f64 / r.w as f64).collect();
+    let sv: Vec<f64> = (0..cv).map(|b| b as f64 / r.h as f64).collect();
+    let data: Vec<DVec3> = r.grid.iter().map(|&v| topo.positions[v as usize]).collect();
+    let mut ku = union_knots(bottom.knots(), top.knots());
+    let mut kv = union_knots(left.knots(), right.knots());
+    let mut best: Option<(f64, NurbsSurface)> = None;
+    for _ in 0..ROUNDS {
+        bottom = refined(&bottom, &ku)?;
+        top = refined(&top, &ku)?;
+        left = refined(&left, &kv)?;
+        right = refined(&right, &kv)?;
+        let (nu, nv) = (bottom.control_points().len(), left.control_points().len());
+        let net = solve_interior(&data, (cu, cv), (&su, &sv), (&ku, &kv), [&bottom, &top, &left, &right])?;
+        let surface = NurbsSurface::new(P, P, ku.clone(), kv.clone(), net, nu, nv, None).ok()?;
+        // Deviations at the data; spans holding a vertex beyond the tolerance are halved.
+        let mut bad_u = vec![false; cu];
+        let mut bad_v = vec![false; cv];
+        let mut max = 0.0f64;
+        for a in 0..cu {
+            for b in 0..cv {
+                let d = surface.point(su[a], sv[b]).distance(data[a * cv + b]);
+                max = max.max(d);
+                if d > tol {
+                    bad_u[a] = true;
+                    bad_v[b] = true;
+                }
+            }
+        }
+        let better = best.as_ref().is_none_or(|(m, _)| max < *m);
+        if better {
+            best = Some((max, surface));
+        }
+        if max <= tol {
+            break;
+        }
+        let add_u = split_spans(&ku, r.w as usize, &bad_u);
+        let add_v = split_spans(&kv, r.h as usize, &bad_v);
+        if add_u.is_empty() && add_v.is_empty() {
+            break;
+        }
+        ku = union_knots(&ku, &add_u);
+        kv = union_knots(&kv, &add_v);
+    }
+    let (_, surface) = best?;
+    let g = |a: usize, b: usize| r.grid[a * cv + b];
+    let info = PatchInfo {
+        corners: [g(0, 0), g(cu - 1, 0), g(cu - 1, cv - 1), g(0, cv - 1)],
+        size: [r.w, r.h],
+        faces: r.faces.iter().map(|f| f.0).collect(),
+    };
+    let cells = r
+        .faces
+        .iter()
+        .map(|&(f, rot, i, j)| {
+            let (i, j) = (i as usize, j as usize);
+            (
+                f,
+                FaceCell {
+                    surface: 0,
+                    rot,
+                    u: [su[i], su[i + 1]],
+                    v: [sv[j], sv[j + 1]],
+                },
+            )
+        })
+        .collect();
+    Some((surface, info, cells))
+}
+
+/// Grid-aligned midpoints (`k/n`) of the knot spans holding a flagged parameter `a/n`.
+fn split_spans(knots: &[f64], n: usize, bad: &[bool]) -> Vec<f64> {
+    let mut bp: Vec<usize> = knots.iter().map(|&k| (k * n as f64).round() as usize).collect();
+    bp.dedup();
+    let mut out: Vec<f64> = Vec::new();
+    for a in (0..bad.len()).filter(|&a| bad[a]) {
+        let s = bp.partition_point(|&k| k <= a).clamp(1, bp.len() - 1);
+        let (k0, k1) = (bp[s - 1], bp[s]);
+        // A flagged vertex on a knot marks the spans on both sides.
+        for (lo, hi) in [(k0, k1), (if s >= 2 && a == k0 { bp[s - 2] } else { k0 }, k0)] {
+            if hi >= lo + 2 {
+                out.push(((lo + hi) / 2) as f64 / n as f64);
+            }
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
+}
+
+/// Control net with the ring from the four curves and the interior fitted to the data.
+fn solve_interior(
+    data: &[DVec3],
+    (cu, cv): (usize, usize),
+    (su, sv): (&[f64], &[f64]),
+    (ku, kv): (&[f64], &[f64]),
+    [bottom, top, left, right]: [&NurbsCurve; 4],
+) -> Option<Vec<DVec3>> {
+    let (nu, nv) = (bottom.control_points().len(), left.control_points().len());
+    if nu < 3 || nv < 3 || top.control_points().len() != nu || right.control_points().len() != nv {
+        return None;
+    }
+    let (b, t, l, rr) = (
+        bottom.control_points(),
+        top.control_points(),
+        left.control_points(),
+        right.control_points(),
+    );
+    // Coons net of the ring (exact on the ring), the starting point and ridge target.
+    let (gu, gv) = (greville(ku, nu), greville(kv, nv));
+    let mut net = vec![DVec3::ZERO; nu * nv];
+    for i in 0..nu {
+        for j in 0..nv {
+            let (s, tt) = (gu[i], gv[j]);
+            let p = (1.0 - s) * l[j] + s * rr[j] + (1.0 - tt) * b[i] + tt * t[i]
+                - ((1.0 - s) * (1.0 - tt) * b[0]
+                    + s * (1.0 - tt) * b[nu - 1]
+                    + (1.0 - s) * tt * t[0]
+                    + s * tt * t[nu - 1]);
+            net[i * nv + j] = p;
+        }
+    }
+    for i in 0..nu {
+        net[i * nv] = b[i];
+        net[i * nv + nv - 1] = t[i];
+    }
+    for j in 0..nv {
+        net[j] = l[j];
+        net[(nu - 1) * nv + j] = rr[j];
+    }
+    let ru = basis_rows(ku, nu, su);
+    let rv = basis_rows(kv, nv, sv);
+    // Residual E = D − A·net·Bᵀ.
+    let mut y = vec![DVec3::ZERO; nu * cv]; // net·Bᵀ
+    for i in 0..nu {
+        for (bi, (f, v)) in rv.iter().enumerate() {
+            y[i * cv + bi] = (0..=P).map(|k| v[k] * net[i * nv + f + k]).sum();
+        }
+    }
+    let mut e = vec![DVec3::ZERO; cu * cv];
+    for (a, (f, v)) in ru.iter().enumerate() {
+        for bi in 0..cv {
+            let s: DVec3 = (0..=P).map(|k| v[k] * y[(f + k) * cv + bi]).sum();
+            e[a * cv + bi] = data[a * cv + bi] - s;
+        }
+    }
+    // RHS = Aᵀ·E·B on the interior.
+    let mut z = vec![DVec3::ZERO; cu * nv]; // E·B
+    for a in 0..cu {
+        for (bi, (f, v)) in rv.iter().enumerate() {
+            for k in 0..=P {
+                z[a * nv + f + k] += v[k] * e[a * cv + bi];
+            }
+        }
+    }
+    let mut rhs = vec![DVec3::ZERO; nu * nv];
+    for (a, (f, v)) in ru.iter().enumerate() {
+        for k in 0..=P {
+            for j in 0..nv {
+                rhs[(f + k) * nv + j] += v[k] * z[a * nv + j];
+            }
+        }
+    }
+    let gu_m = interior_gram(&ru, nu)?;
+    let gv_m = interior_gram(&rv, nv)?;
+    let (mu, mv) = (nu - 2, nv - 2);
+    let mut x = vec![DVec3::ZERO; mu * mv];
+    let mut col = vec![DVec3::ZERO; mu];
+    for j in 0..mv {
+        for i in 0..mu {
+            col[i] = rhs[(i + 1) * nv + j + 1];
+        }
+        gu_m.solve_in_place(&mut col);
+        for i in 0..mu {
+            x[i * mv + j] = col[i];
+        }
+    }
+    for i in 0..mu {
+        gv_m.solve_in_place(&mut x[i * mv..(i + 1) * mv]);
+    }
+    for i in 0..mu {
+        for j in 0..mv {
+            net[(i + 1) * nv + j + 1] += x[i * mv + j];
+        }
+    }
+    net.iter().all(|p| p.is_finite()).then_some(net)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn knot_union_keeps_the_larger_multiplicity() {
+        let a = [0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0];
+        let b = [0.0, 0.0, 0.0, 0.0, 0.25, 0.5, 1.0, 1.0, 1.0, 1.0];
+        let u = union_knots(&a, &b);
+        assert_eq!(u, vec![0.0, 0.0, 0.0, 0.0, 0.25, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0]);
+        assert_eq!(missing_knots(&b, &u), vec![0.5, 0.5]);
+    }
+}
+
