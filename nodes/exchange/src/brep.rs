@@ -96,6 +96,29 @@ impl Welder {
         let c = (p / self.tol).floor();
         [c.x as i64, c.y as i64, c.z as i64]
     }
+    /// The existing vertex within `tol` of `p`, if any.
+    fn find(&self, p: DVec3) -> Option<usize> {
+        let c = self.cell(p);
+        let mut best: Option<(f64, usize)> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    for &i in self
+                        .cells
+                        .get(&[c[0] + dx, c[1] + dy, c[2] + dz])
+                        .into_iter()
+                        .flatten()
+                    {
+                        let d = self.points[i].distance(p);
+                        if d <= self.tol && best.is_none_or(|(bd, _)| d < bd) {
+                            best = Some((d, i));
+                        }
+                    }
+                }
+            }
+        }
+        best.map(|(_, i)| i)
+    }
     fn weld(&mut self, p: DVec3) -> usize {
         let c = self.cell(p);
         let mut best: Option<(f64, usize)> = None;
@@ -194,6 +217,43 @@ fn is_degenerate(c: &NurbsCurve, tol: f64) -> bool {
     c.control_points().iter().all(|p| p.distance(p0) <= tol)
 }
 
+/// Interior knots of full multiplicity (the curve passes through a control point there).
+fn full_knots(curve: &NurbsCurve) -> Vec<f64> {
+    let p = curve.degree();
+    let (a, b) = curve.domain();
+    let k = curve.knots();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < k.len() {
+        let m = k[i..].iter().take_while(|&&x| x == k[i]).count();
+        if k[i] > a && k[i] < b && m >= p {
+            out.push(k[i]);
+        }
+        i += m;
+    }
+    out
+}
+
+/// Pieces of a boundary curve between the vertices lying on it: where a neighbour's corner meets the side (a
+/// T-junction), the side becomes several edges, one per neighbour. Candidates are the interior knots of full
+/// multiplicity (the curve passes through a control point there; watertight patches from ToNURBS put one at every
+/// T-junction) whose point welds to an existing vertex (a corner, or a point on two faces' boundaries).
+fn split_at_vertices(curve: NurbsCurve, welder: &Welder) -> Result<Vec<NurbsCurve>, NurbsError> {
+    let cuts: Vec<f64> = full_knots(&curve)
+        .into_iter()
+        .filter(|&t| welder.find(curve.point(t)).is_some())
+        .collect();
+    let mut out = Vec::with_capacity(cuts.len() + 1);
+    let mut rest = curve;
+    for t in cuts {
+        let (l, r) = rest.split_at(t)?;
+        out.push(l);
+        rest = r;
+    }
+    out.push(rest);
+    Ok(out)
+}
+
 /// Welds `surfaces` into faces, edges and vertices within `tol` and orients them (see the module docs).
 pub fn build(surfaces: &[NurbsSurface], tol: f64) -> Result<Topology, TopologyError> {
     if !(tol.is_finite() && tol > 0.0) {
@@ -212,44 +272,104 @@ pub fn build(surfaces: &[NurbsSurface], tol: f64) -> Result<Topology, TopologyEr
         use rayon::prelude::*;
         surfaces.par_iter().map(boundary_curves).collect()
     };
+    let all_curves: Vec<[(NurbsCurve, bool); 4]> = all_curves
+        .into_iter()
+        .enumerate()
+        .map(|(si, c)| {
+            c.map_err(|source| TopologyError::Nurbs {
+                surface: si,
+                source,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    // Every corner first, so that a side can be split where another face's corner lies on it.
+    for curves in &all_curves {
+        for (curve, _) in curves {
+            if !is_degenerate(curve, tol) {
+                let (ps, pe) = curve_ends(curve);
+                welder.weld(ps);
+                welder.weld(pe);
+            }
+        }
+    }
+    // Points where boundaries of two or more faces pass through a full-multiplicity knot are vertices too: where
+    // watertight patches diverge mid-side (a layout line leaving a side), both sides are cut there.
+    {
+        let mut seen = Welder {
+            tol,
+            cells: HashMap::new(),
+            points: Vec::new(),
+        };
+        let mut faces_at: Vec<Vec<usize>> = Vec::new();
+        for (si, curves) in all_curves.iter().enumerate() {
+            for (curve, _) in curves {
+                if is_degenerate(curve, tol) {
+                    continue;
+                }
+                for t in full_knots(curve) {
+                    let i = seen.weld(curve.point(t));
+                    if i == faces_at.len() {
+                        faces_at.push(Vec::new());
+                    }
+                    if faces_at[i].last() != Some(&si) {
+                        faces_at[i].push(si);
+                    }
+                }
+            }
+        }
+        for (p, f) in seen.points.iter().zip(&faces_at) {
+            if f.len() >= 2 {
+                welder.weld(*p);
+            }
+        }
+    }
     for (si, curves) in all_curves.into_iter().enumerate() {
-        let curves = curves.map_err(|source| TopologyError::Nurbs {
-            surface: si,
-            source,
-        })?;
         let mut bound = Vec::with_capacity(4);
         for (curve, along) in curves {
             if is_degenerate(&curve, tol) {
                 continue;
             }
-            let (ps, pe) = curve_ends(&curve);
-            let (vs, ve) = (welder.weld(ps), welder.weld(pe));
-            let key = (vs.min(ve), vs.max(ve));
-            let cands = by_ends.entry(key).or_default();
-            let mut found = None;
-            for &ei in cands.iter() {
-                if let Some(fw) = same_curve(&edges[ei].curve, &curve, tol) {
-                    found = Some((ei, fw));
-                    break;
+            let pieces =
+                split_at_vertices(curve, &welder).map_err(|source| TopologyError::Nurbs {
+                    surface: si,
+                    source,
+                })?;
+            let mut side = Vec::with_capacity(pieces.len());
+            for curve in pieces {
+                let (ps, pe) = curve_ends(&curve);
+                let (vs, ve) = (welder.weld(ps), welder.weld(pe));
+                let key = (vs.min(ve), vs.max(ve));
+                let cands = by_ends.entry(key).or_default();
+                let mut found = None;
+                for &ei in cands.iter() {
+                    if let Some(fw) = same_curve(&edges[ei].curve, &curve, tol) {
+                        found = Some((ei, fw));
+                        break;
+                    }
                 }
+                let (ei, fw) = match found {
+                    Some(x) => x,
+                    None => {
+                        let ei = edges.len();
+                        edges.push(Edge {
+                            start: vs,
+                            end: ve,
+                            curve,
+                        });
+                        cands.push(ei);
+                        (ei, true)
+                    }
+                };
+                side.push(EdgeUse {
+                    edge: ei,
+                    forward: fw == along,
+                });
             }
-            let (ei, fw) = match found {
-                Some(x) => x,
-                None => {
-                    let ei = edges.len();
-                    edges.push(Edge {
-                        start: vs,
-                        end: ve,
-                        curve,
-                    });
-                    cands.push(ei);
-                    (ei, true)
-                }
-            };
-            bound.push(EdgeUse {
-                edge: ei,
-                forward: fw == along,
-            });
+            // The loop runs the side backwards when `along` is false: its pieces too.
+            if !along {
+                side.reverse();
+            }
+            bound.extend(side);
         }
         faces.push(Face {
             surface: si,

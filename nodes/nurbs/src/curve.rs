@@ -404,6 +404,30 @@ impl NurbsCurve {
         Self::from_homogeneous(self.degree, uq, &qw, self.is_rational())
     }
 
+    /// The two pieces of the curve on `[a, u]` and `[u, b]` (`u` strictly inside the domain), by inserting `u` up
+    /// to full multiplicity. Each piece is the curve itself restricted, exactly.
+    pub fn split_at(&self, u: f64) -> Result<(Self, Self), NurbsError> {
+        let p = self.degree;
+        let s = knots::multiplicity(&self.knots, u);
+        let c = self.insert_knot(u, p.saturating_sub(s))?;
+        let Some(k) = c.knots.iter().position(|&x| x == u) else {
+            return Err(NurbsError::InvalidParameter {
+                value: u,
+                start: self.domain().0,
+                end: self.domain().1,
+            });
+        };
+        let pw = c.homogeneous_points();
+        let mut left_knots = c.knots[..k + p].to_vec();
+        left_knots.push(u);
+        let mut right_knots = vec![u];
+        right_knots.extend_from_slice(&c.knots[k..]);
+        let rational = c.is_rational();
+        let left = Self::from_homogeneous(p, left_knots, &pw[..k], rational)?;
+        let right = Self::from_homogeneous(p, right_knots, &pw[k - 1..], rational)?;
+        Ok((left, right))
+    }
+
     /// Inserts all values of `x` (any order, each strictly inside the domain) at once (A5.4). Resulting interior
     /// multiplicities must stay at most `degree`.
     pub fn refine_knots(&self, x: &[f64]) -> Result<Self, NurbsError> {

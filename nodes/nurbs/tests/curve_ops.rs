@@ -30,6 +30,21 @@ proptest! {
     }
 
     #[test]
+    fn split_pieces_are_the_curve(c in arb_curve(), f in 0.01f64..0.99) {
+        let (a, b) = c.domain();
+        let t = a + f * (b - a);
+        let (l, r) = c.split_at(t).expect("split");
+        prop_assert_eq!(l.domain(), (a, t));
+        prop_assert_eq!(r.domain(), (t, b));
+        let s = scale(&c);
+        for k in 0..=20 {
+            let x = k as f64 / 20.0;
+            prop_assert!(l.point(a + x * (t - a)).distance(c.point(a + x * (t - a))) <= 1e-9 * s);
+            prop_assert!(r.point(t + x * (b - t)).distance(c.point(t + x * (b - t))) <= 1e-9 * s);
+        }
+    }
+
+    #[test]
     fn refinement_keeps_shape(c in arb_curve(), xs in prop::collection::vec(0.01f64..0.99, 1..12)) {
         match c.refine_knots(&xs) {
             Ok(d) => {

@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ExportIFC", 3)
+        NodeSpec::new("ExportIFC", 4)
             .name("Export IFC")
             .category("Output")
             .doc("Writes an IFC4 (ADD2 TC1) file: project → site → building → storey, every element placed and contained; NURBS bodies as IfcAdvancedBrep on B-spline surfaces plus an IfcTriangulatedFaceSet fallback, meshes as IfcPolygonalFaceSet; materials with Pset_MaterialMechanical/Pset_MaterialCommon, property sets and catalogue links. GlobalIds are derived from names, so an unchanged graph writes a byte-identical file.")

@@ -11,7 +11,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ToNURBS", 3)
+        NodeSpec::new("ToNURBS", 4)
             .name("To NURBS")
             .category("Surface")
             .doc("Quad mesh → B-spline surfaces. `per_face`: one bicubic patch per quad from the Catmull–Clark limit surface (exact where regular, Loop–Schaefer approximation around extraordinary vertices) — what Rhino does. `patches`: the quad layout split at its singularities into rectangular regions, each fitted to `tolerance` — far fewer surfaces and far less data. Reports surface and control-point counts and the deviation from the mesh.")

@@ -31,6 +31,8 @@ use std::collections::HashMap;
 
 /// Degree in both directions.
 const P: usize = 3;
+/// Weight of the second-difference smoothing of the interior fit, relative to the largest Gram entry.
+const SMOOTHING: f64 = 1e-4;
 /// Refinement rounds of the interior fit.
 const ROUNDS: usize = 8;
 
@@ -73,24 +75,47 @@ pub struct Boundaries {
 impl Boundaries {
     /// Cuts every region side into segments at the nodes and fits each segment once to `tol`.
     pub fn new(topo: &QuadTopology, regions: &[Region], tol: f64) -> Self {
+        // Vertices are identified by position: meshes split along a seam (e.g. by Repair at a non-manifold edge)
+        // carry coincident copies, and the patches on both sides must still share their boundary curves.
+        let mut first_at: HashMap<[u64; 3], u32> = HashMap::new();
+        let canon: Vec<u32> = topo
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                *first_at
+                    .entry(p.to_array().map(f64::to_bits))
+                    .or_insert(i as u32)
+            })
+            .collect();
         let mut node = vec![false; topo.positions.len()];
         for r in regions {
             for c in region_corners(r) {
-                node[c as usize] = true;
+                node[canon[c as usize] as usize] = true;
             }
         }
         // Owners of every side edge: a segment is a maximal run of side edges with the same owners, so the two
         // regions along it cut it at the same vertices even where their sides only overlap in part.
         let chains: Vec<[Vec<u32>; 4]> = regions
             .iter()
-            .map(|r| std::array::from_fn(|side| side_chain(r, side)))
+            .map(|r| {
+                std::array::from_fn(|side| {
+                    side_chain(r, side)
+                        .into_iter()
+                        .map(|v| canon[v as usize])
+                        .collect()
+                })
+            })
             .collect();
         let key = |a: u32, b: u32| (a.min(b), a.max(b));
         let mut owners: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::new();
         for (ri, sides) in chains.iter().enumerate() {
             for (side, chain) in sides.iter().enumerate() {
                 for w in chain.windows(2) {
-                    owners.entry(key(w[0], w[1])).or_default().push((ri as u32, side as u8));
+                    owners
+                        .entry(key(w[0], w[1]))
+                        .or_default()
+                        .push((ri as u32, side as u8));
                 }
             }
         }
@@ -135,7 +160,7 @@ impl Boundaries {
             }
             uses.push(out_sides);
         }
-        let curves = segs
+        let curves: Vec<Option<NurbsCurve>> = segs
             .par_iter()
             .map(|chain| fit_segment(topo, chain, tol).ok())
             .collect();
@@ -162,50 +187,28 @@ fn fit_segment(topo: &QuadTopology, chain: &[u32], tol: f64) -> Result<NurbsCurv
         return c.elevate_degree(P - n);
     }
     let params = uniform(n);
-    let knots_of = |inner: &[usize]| -> Vec<f64> {
-        let mut k = vec![0.0; P + 1];
-        k.extend(inner.iter().map(|&i| i as f64 / n as f64));
-        k.extend([1.0; P + 1]);
-        k
-    };
-    let mut inner: Vec<usize> = Vec::new();
+    // Interior knots equally spaced on the grid, their count doubled until the tolerance is met. Spacing stays at
+    // two or more vertices: denser least-squares knots are ill-conditioned (the curve swings between vertices), so
+    // past that the segment is interpolated (averaging knots: every parameter from 2/n to (n-2)/n).
+    let mut spans = 1usize;
     loop {
-        if inner.len() + P + 1 > n {
-            // As many spans as the data allow: interpolation (its averaging knots are the parameters 2..n-2).
-            let knots = knots_of(&(2..=n - 2).collect::<Vec<_>>());
+        if 2 * spans > n {
+            let mut knots = vec![0.0; P + 1];
+            knots.extend((2..=n - 2).map(|i| i as f64 / n as f64));
+            knots.extend([1.0; P + 1]);
             let pts_c = InterpolationSystem::new(&params, P, &knots)?.solve(&pts);
             return NurbsCurve::new(P, knots, pts_c, None);
         }
-        let knots = knots_of(&inner);
-        let count = inner.len() + P + 1;
+        let mut knots = vec![0.0; P + 1];
+        knots.extend((1..spans).map(|j| ((j * n) as f64 / spans as f64).round() / n as f64));
+        knots.extend([1.0; P + 1]);
+        let count = spans + P;
         let sys = LeastSquaresSystem::new(&params, P, &knots, count)?;
         let curve = NurbsCurve::new(P, knots, sys.solve(&pts), None)?;
-        // Knot indices bounding every span, and the spans holding a vertex beyond the tolerance.
-        let mut bounds = vec![0usize];
-        bounds.extend_from_slice(&inner);
-        bounds.push(n);
-        let mut add = Vec::new();
-        let mut stuck = false;
-        for w in bounds.windows(2) {
-            let bad = (w[0]..=w[1]).any(|k| curve.point(params[k]).distance(pts[k]) > tol);
-            if bad {
-                if w[1] - w[0] >= 2 {
-                    add.push((w[0] + w[1]) / 2);
-                } else {
-                    stuck = true;
-                }
-            }
-        }
-        if add.is_empty() && !stuck {
+        if (0..=n).all(|k| curve.point(params[k]).distance(pts[k]) <= tol) {
             return Ok(curve);
         }
-        if add.is_empty() {
-            inner = (1..n).collect();
-            continue;
-        }
-        inner.extend(add);
-        inner.sort_unstable();
-        inner.dedup();
+        spans *= 2;
     }
 }
 
@@ -294,7 +297,7 @@ fn basis_rows(knots: &[f64], count: usize, params: &[f64]) -> Vec<(usize, [f64; 
         .collect()
 }
 
-/// Interior block `[1, n-1)` of the Gram matrix `AᵀA + λI`, factored.
+/// Interior block `[1, n-1)` of the Gram matrix `AᵀA` plus a tiny ridge and the smoothing term, factored.
 fn interior_gram(rows: &[(usize, [f64; P + 1])], n: usize) -> Option<BandedMatrix> {
     let mut g = vec![[0.0f64; 2 * P + 1]; n];
     for (first, v) in rows {
@@ -304,17 +307,35 @@ fn interior_gram(rows: &[(usize, [f64; P + 1])], n: usize) -> Option<BandedMatri
             }
         }
     }
-    let scale = g.iter().map(|r| r[P]).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
+    let scale = g
+        .iter()
+        .map(|r| r[P])
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
     let m = n - 2;
     let mut out = BandedMatrix::zeros(m, P, P);
-    for i in 1..n - 1 {
-        for (o, &val) in g[i].iter().enumerate() {
+    for (i, row) in g.iter().enumerate().take(n - 1).skip(1) {
+        for (o, &val) in row.iter().enumerate() {
             let j = (i + o) as isize - P as isize;
             if j >= 1 && (j as usize) < n - 1 {
                 out.add(i - 1, j as usize - 1, val);
             }
         }
         out.add(i - 1, i - 1, 1e-9 * scale);
+    }
+    // A light smoothing of the correction (its second differences along this direction, with the ring fixed at
+    // zero): where knots from the two opposite sides cluster, the data alone leave control points free to swing.
+    let lambda = SMOOTHING * scale;
+    for c in 1..n - 1 {
+        // Row c of D: x[c-1] - 2 x[c] + x[c+1]; only interior unknowns (1..n-1) carry values.
+        let taps = [(c - 1, 1.0), (c, -2.0), (c + 1, 1.0)];
+        for &(a, wa) in &taps {
+            for &(b, wb) in &taps {
+                if (1..n - 1).contains(&a) && (1..n - 1).contains(&b) {
+                    out.add(a - 1, b - 1, lambda * wa * wb);
+                }
+            }
+        }
     }
     out.factor().ok()?;
     Some(out)
@@ -349,7 +370,13 @@ pub fn fit_region(
         left = refined(&left, &kv)?;
         right = refined(&right, &kv)?;
         let (nu, nv) = (bottom.control_points().len(), left.control_points().len());
-        let net = solve_interior(&data, (cu, cv), (&su, &sv), (&ku, &kv), [&bottom, &top, &left, &right])?;
+        let net = solve_interior(
+            &data,
+            (cu, cv),
+            (&su, &sv),
+            (&ku, &kv),
+            [&bottom, &top, &left, &right],
+        )?;
         let surface = NurbsSurface::new(P, P, ku.clone(), kv.clone(), net, nu, nv, None).ok()?;
         // Deviations at the data; spans holding a vertex beyond the tolerance are halved.
         let mut bad_u = vec![false; cu];
@@ -408,15 +435,22 @@ pub fn fit_region(
 
 /// Grid-aligned midpoints (`k/n`) of the knot spans holding a flagged parameter `a/n`.
 fn split_spans(knots: &[f64], n: usize, bad: &[bool]) -> Vec<f64> {
-    let mut bp: Vec<usize> = knots.iter().map(|&k| (k * n as f64).round() as usize).collect();
+    let mut bp: Vec<usize> = knots
+        .iter()
+        .map(|&k| (k * n as f64).round() as usize)
+        .collect();
     bp.dedup();
     let mut out: Vec<f64> = Vec::new();
     for a in (0..bad.len()).filter(|&a| bad[a]) {
         let s = bp.partition_point(|&k| k <= a).clamp(1, bp.len() - 1);
         let (k0, k1) = (bp[s - 1], bp[s]);
         // A flagged vertex on a knot marks the spans on both sides.
-        for (lo, hi) in [(k0, k1), (if s >= 2 && a == k0 { bp[s - 2] } else { k0 }, k0)] {
-            if hi >= lo + 2 {
+        for (lo, hi) in [
+            (k0, k1),
+            (if s >= 2 && a == k0 { bp[s - 2] } else { k0 }, k0),
+        ] {
+            // Knots stay two or more vertices apart (see `fit_segment`).
+            if hi >= lo + 4 {
                 out.push(((lo + hi) / 2) as f64 / n as f64);
             }
         }
@@ -533,8 +567,66 @@ mod tests {
         let a = [0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0];
         let b = [0.0, 0.0, 0.0, 0.0, 0.25, 0.5, 1.0, 1.0, 1.0, 1.0];
         let u = union_knots(&a, &b);
-        assert_eq!(u, vec![0.0, 0.0, 0.0, 0.0, 0.25, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0]);
+        assert_eq!(
+            u,
+            vec![0.0, 0.0, 0.0, 0.0, 0.25, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0]
+        );
         assert_eq!(missing_knots(&b, &u), vec![0.5, 0.5]);
     }
 }
 
+#[cfg(test)]
+mod refine_tests {
+    use super::*;
+
+    #[test]
+    fn refining_a_joined_curve_keeps_it() {
+        // Two cubic pieces joined C0 at 1/6 (triple knot), as side curves are.
+        let k = vec![
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            1.0 / 6.0,
+            1.0 / 6.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+            1.0,
+            1.0,
+        ];
+        let pts: Vec<DVec3> = (0..8)
+            .map(|i| DVec3::new(i as f64, (i * i % 5) as f64, 0.0))
+            .collect();
+        let c = NurbsCurve::new(3, k, pts, None).expect("curve");
+        let target = union_knots(
+            c.knots(),
+            &[
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                1.0 / 24.0,
+                2.0 / 24.0,
+                3.0 / 24.0,
+                5.0 / 24.0,
+                0.25,
+                1.0,
+                1.0,
+                1.0,
+                1.0,
+            ],
+        );
+        let r = refined(&c, &target).expect("refined");
+        for i in 0..=100 {
+            let t = i as f64 / 100.0;
+            assert!(
+                r.point(t).distance(c.point(t)) < 1e-9,
+                "t={t}: {} vs {}",
+                r.point(t),
+                c.point(t)
+            );
+        }
+    }
+}

@@ -148,7 +148,6 @@ fn sphere_layout_with_many_singularities() {
     );
     // Neighbours share their boundary curves (also across T-junctions): the gap is rounding.
     assert!(r.report.max_boundary_gap <= 1e-9, "{:?}", r.report);
-
 }
 
 #[test]
@@ -192,4 +191,3 @@ fn patches_are_deterministic() {
     assert_eq!(a.surfaces, b.surfaces);
     assert_eq!(a.patches, b.patches);
 }
-
