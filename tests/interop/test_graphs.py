@@ -45,7 +45,7 @@ def church(tmp_path_factory):
 @pytest.fixture(scope="module")
 def statue(tmp_path_factory):
     d = tmp_path_factory.mktemp("statue")
-    return d, run_graph("statue.ron", d, "statue.triangles=150000", "statue.points=60000", "quads.faces=5000")
+    return d, run_graph("statue.ron", d, "statue.triangles=120000", "statue.points=60000", "quads.faces=6000")
 
 
 @pytest.fixture(scope="module")
@@ -161,6 +161,21 @@ def test_statue_step_reads_back_in_open_cascade_and_gmsh(statue):
     BRepGProp.VolumeProperties_s(shape, props)
     # The statue's volume (figure and plinth) is a fraction of a cubic metre, positive (outward).
     assert 0.02 < props.Mass() < 1.0
+    # Watertight patches: one closed solid, every edge shared by two faces (T-junctions split into edges).
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID
+
+    def count(s, kind):
+        e, n = TopExp_Explorer(s, kind), 0
+        while e.More():
+            n += 1
+            e.Next()
+        return n
+
+    assert count(shape, TopAbs_SOLID) == 1
+    free = ShapeAnalysis_FreeBounds(shape)
+    assert count(free.GetClosedWires(), TopAbs_EDGE) + count(free.GetOpenWires(), TopAbs_EDGE) == 0
+    assert report["nurbs"]["metrics"]["to_nurbs"]["max_boundary_gap"] < 1e-9
 
     gmsh = pytest.importorskip("gmsh")
     gmsh.initialize()
@@ -169,16 +184,23 @@ def test_statue_step_reads_back_in_open_cascade_and_gmsh(statue):
         gmsh.option.setString("Geometry.OCCTargetUnit", "M")
         gmsh.model.occ.importShapes(str(path))
         gmsh.model.occ.synchronize()
-        assert len(gmsh.model.getEntities(2)) == faces
+        surfaces = gmsh.model.getEntities(2)
+        assert len(surfaces) == faces
+        assert len(gmsh.model.getEntities(3)) == 1
         bb = gmsh.model.getBoundingBox(-1, -1)
         assert 1.5 < math.dist(bb[3:], bb[:3]) < 4.0, "metres, not millimetres"
+        # Merged patches mesh too: every face gets triangles.
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.08)
+        gmsh.model.mesh.generate(2)
+        for dim, tag in surfaces:
+            _, elems, _ = gmsh.model.mesh.getElements(dim, tag)
+            assert sum(len(e) for e in elems) > 0, f"face {tag} did not mesh"
     finally:
         gmsh.finalize()
 
 
 def test_statue_per_face_step_meshes_in_gmsh(statue_per_face):
-    """One patch per quad (what Rhino writes): gmsh meshes every face. (Merged patches meet at
-    T-junctions, which gmsh's 1D meshing does not yet accept; see the closing notes.)"""
+    """One patch per quad (what Rhino writes): gmsh meshes every face."""
     gmsh = pytest.importorskip("gmsh")
     d, report = statue_per_face
     path = d / "out" / "statue.step"
