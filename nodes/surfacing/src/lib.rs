@@ -44,9 +44,9 @@ pub enum ToNurbsMode {
 pub struct ToNurbsOptions {
     /// Conversion mode. Default [`ToNurbsMode::Patches`].
     pub mode: ToNurbsMode,
-    /// Patches mode: largest deviation of a fitted surface from the region's mesh vertices, metres. Each region is
-    /// fitted to half of it so that two neighbours fitted to the same boundary vertices stay within `tolerance` of
-    /// each other there. Default 0.001 (1 mm); range: finite, > 0.
+    /// Patches mode: largest deviation of a fitted surface from the region's mesh vertices, metres (neighbours
+    /// share their boundary curves exactly, so there is no gap to budget for). Default 0.001 (1 mm); range: finite,
+    /// > 0.
     pub tolerance: f64,
     /// Patches mode: merge neighbouring rectangles that share a whole side into one when the result is still a
     /// rectangle. Default true.
@@ -245,7 +245,7 @@ pub fn to_nurbs(mesh: &Mesh, opts: &ToNurbsOptions) -> Result<NurbsResult, ToNur
         }
         ToNurbsMode::Patches => {
             let regions = layout::partition(&topo, opts.merge);
-            patches::fit_regions(&topo, &regions, 0.5 * opts.tolerance)?
+            patches::fit_regions(&topo, &regions, opts.tolerance)?
         }
     };
     let convert_seconds = t0.elapsed().as_secs_f64();

@@ -187,7 +187,7 @@ fn fit_segment(topo: &QuadTopology, chain: &[u32], tol: f64) -> Result<NurbsCurv
         return c.elevate_degree(P - n);
     }
     let params = uniform(n);
-    // Interior knots equally spaced on the grid, their count doubled until the tolerance is met. Spacing stays at
+    // Interior knots equally spaced on the grid, their count raised by half until the tolerance is met. Spacing stays at
     // two or more vertices: denser least-squares knots are ill-conditioned (the curve swings between vertices), so
     // past that the segment is interpolated (averaging knots: every parameter from 2/n to (n-2)/n).
     let mut spans = 1usize;
@@ -208,7 +208,7 @@ fn fit_segment(topo: &QuadTopology, chain: &[u32], tol: f64) -> Result<NurbsCurv
         if (0..=n).all(|k| curve.point(params[k]).distance(pts[k]) <= tol) {
             return Ok(curve);
         }
-        spans *= 2;
+        spans += spans.div_ceil(2);
     }
 }
 

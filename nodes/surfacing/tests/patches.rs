@@ -44,7 +44,7 @@ fn subdivided_cube_gives_six_surfaces() {
     assert_eq!(r.surfaces.len(), 6);
     assert!(r.patches.iter().all(|p| p.size == [16, 16]));
     assert!(
-        r.report.mesh_to_surface_max <= 0.5 * tol + 1e-12,
+        r.report.mesh_to_surface_max <= tol + 1e-12,
         "{:?}",
         r.report
     );
@@ -82,7 +82,7 @@ fn torus_without_singularities_is_cut_into_rectangles() {
     // Cut open into 4 rectangles that do not touch themselves, halved where the fit nearly interpolates.
     assert!((4..=8).contains(&r.surfaces.len()), "{:?}", r.report);
     assert!(
-        r.report.mesh_to_surface_max <= 0.5 * tol + 1e-12,
+        r.report.mesh_to_surface_max <= tol + 1e-12,
         "{:?}",
         r.report
     );
@@ -136,7 +136,7 @@ fn sphere_layout_with_many_singularities() {
         r.report
     );
     assert!(
-        r.report.mesh_to_surface_max <= 0.5 * tol + 1e-12,
+        r.report.mesh_to_surface_max <= tol + 1e-12,
         "{:?}",
         r.report
     );
