@@ -8,6 +8,7 @@ read the statue's STEP: a valid closed B-spline solid with a positive volume clo
 
 import json
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -21,7 +22,7 @@ import ifcopenshell.util.element as ue  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PY = sys.executable
-BIN = ROOT / "target" / "release" / "montedoro"
+BIN = Path(os.environ.get("CARGO_TARGET_DIR", str(ROOT / "target"))) / "release" / "montedoro"
 
 
 def run_graph(name, out_dir, *sets):

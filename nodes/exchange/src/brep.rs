@@ -235,23 +235,130 @@ fn full_knots(curve: &NurbsCurve) -> Vec<f64> {
 }
 
 /// Pieces of a boundary curve between the vertices lying on it: where a neighbour's corner meets the side (a
-/// T-junction), the side becomes several edges, one per neighbour. Candidates are the interior knots of full
-/// multiplicity (the curve passes through a control point there; watertight patches from ToNURBS put one at every
-/// T-junction) whose point welds to an existing vertex (a corner, or a point on two faces' boundaries).
-fn split_at_vertices(curve: NurbsCurve, welder: &Welder) -> Result<Vec<NurbsCurve>, NurbsError> {
-    let cuts: Vec<f64> = full_knots(&curve)
+/// T-junction), the side becomes several edges, one per neighbour. Cut at the interior knots of full
+/// multiplicity whose point welds to an existing vertex (a corner, or a point on two faces' boundaries), and at
+/// the parameters in `extra` (vertices found on the curve by [`VertexGrid::on_curve`]).
+fn split_at_vertices(
+    curve: NurbsCurve,
+    welder: &Welder,
+    extra: &[f64],
+) -> Result<Vec<NurbsCurve>, NurbsError> {
+    let (a, b) = curve.domain();
+    let mut cuts: Vec<f64> = full_knots(&curve)
         .into_iter()
         .filter(|&t| welder.find(curve.point(t)).is_some())
         .collect();
-    let mut out = Vec::with_capacity(cuts.len() + 1);
-    let mut rest = curve;
+    cuts.extend(extra.iter().copied().filter(|&t| t > a && t < b));
+    cuts.sort_by(f64::total_cmp);
+    // Drop cuts that would leave a piece shorter than the weld tolerance.
+    let mut kept: Vec<f64> = Vec::with_capacity(cuts.len());
     for t in cuts {
+        let prev = kept.last().map_or(curve.point(a), |&p| curve.point(p));
+        let here = curve.point(t);
+        if prev.distance(here) > welder.tol && here.distance(curve.point(b)) > welder.tol {
+            kept.push(t);
+        }
+    }
+    let mut out = Vec::with_capacity(kept.len() + 1);
+    let mut rest = curve;
+    for t in kept {
         let (l, r) = rest.split_at(t)?;
         out.push(l);
         rest = r;
     }
     out.push(rest);
     Ok(out)
+}
+
+/// Welded vertices bucketed on a coarse grid, to find the ones lying on a boundary curve.
+struct VertexGrid {
+    cell: f64,
+    cells: HashMap<[i64; 3], Vec<usize>>,
+}
+
+impl VertexGrid {
+    fn new(points: &[DVec3], curves: usize) -> Self {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for p in points {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        // Cells about the size of a typical side.
+        let size = (hi - lo).max_element().max(1e-9);
+        let cell = size / (curves.max(1) as f64).sqrt().max(1.0);
+        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        for (i, p) in points.iter().enumerate() {
+            let c = (*p / cell).floor();
+            cells
+                .entry([c.x as i64, c.y as i64, c.z as i64])
+                .or_default()
+                .push(i);
+        }
+        Self { cell, cells }
+    }
+
+    /// Parameters on `curve` of welded vertices within `tol` of its interior (T-junction corners of neighbours).
+    fn on_curve(&self, curve: &NurbsCurve, points: &[DVec3], tol: f64) -> Vec<f64> {
+        let (a, b) = curve.domain();
+        let (pa, pb) = (curve.point(a), curve.point(b));
+        // Polyline samples (16 per knot span) bound the search: a point on the curve is near the polyline.
+        let bp = curve.breakpoints();
+        let mut poly = Vec::with_capacity(bp.len() * 16);
+        for w in bp.windows(2) {
+            for i in 0..16 {
+                poly.push(curve.point(w[0] + (w[1] - w[0]) * i as f64 / 16.0));
+            }
+        }
+        poly.push(pb);
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        let mut chord = 0.0f64;
+        for w in poly.windows(2) {
+            lo = lo.min(w[0]).min(w[1]);
+            hi = hi.max(w[0]).max(w[1]);
+            chord = chord.max(w[0].distance(w[1]));
+        }
+        let slack = 0.25 * chord + tol;
+        let (c0, c1) = (
+            ((lo - slack) / self.cell).floor(),
+            ((hi + slack) / self.cell).floor(),
+        );
+        let mut out = Vec::new();
+        for x in c0.x as i64..=c1.x as i64 {
+            for y in c0.y as i64..=c1.y as i64 {
+                for z in c0.z as i64..=c1.z as i64 {
+                    for &i in self.cells.get(&[x, y, z]).into_iter().flatten() {
+                        let q = points[i];
+                        if q.distance(pa) <= tol || q.distance(pb) <= tol {
+                            continue;
+                        }
+                        if !poly
+                            .windows(2)
+                            .any(|w| segment_distance(q, w[0], w[1]) <= slack)
+                        {
+                            continue;
+                        }
+                        let cp = curve.closest_point(q);
+                        if cp.distance <= tol && cp.param > a && cp.param < b {
+                            out.push(cp.param);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+fn segment_distance(q: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    q.distance(a + t * ab)
 }
 
 /// Welds `surfaces` into faces, edges and vertices within `tol` and orients them (see the module docs).
@@ -323,17 +430,36 @@ pub fn build(surfaces: &[NurbsSurface], tol: f64) -> Result<Topology, TopologyEr
             }
         }
     }
-    for (si, curves) in all_curves.into_iter().enumerate() {
+    // T-junction corners lying inside other faces' sides (curves in parallel; welding stays serial).
+    let grid = VertexGrid::new(&welder.points, all_curves.len() * 4);
+    let extra: Vec<[Vec<f64>; 4]> = {
+        use rayon::prelude::*;
+        all_curves
+            .par_iter()
+            .map(|curves| {
+                std::array::from_fn(|k| {
+                    let c = &curves[k].0;
+                    if is_degenerate(c, tol) {
+                        Vec::new()
+                    } else {
+                        grid.on_curve(c, &welder.points, tol)
+                    }
+                })
+            })
+            .collect()
+    };
+    for ((si, curves), extra) in all_curves.into_iter().enumerate().zip(extra) {
         let mut bound = Vec::with_capacity(4);
-        for (curve, along) in curves {
+        for ((curve, along), extra) in curves.into_iter().zip(extra) {
             if is_degenerate(&curve, tol) {
                 continue;
             }
-            let pieces =
-                split_at_vertices(curve, &welder).map_err(|source| TopologyError::Nurbs {
+            let pieces = split_at_vertices(curve, &welder, &extra).map_err(|source| {
+                TopologyError::Nurbs {
                     surface: si,
                     source,
-                })?;
+                }
+            })?;
             let mut side = Vec::with_capacity(pieces.len());
             for curve in pieces {
                 let (ps, pe) = curve_ends(&curve);
@@ -552,7 +678,7 @@ fn integrate(s: &NurbsSurface, n: usize, g: impl Fn(DVec3, DVec3) -> f64) -> f64
 /// `1/3 ∫∫ S · (S_u x S_v) du dv`: the patch's contribution to the enclosed volume (divergence theorem).
 /// For polynomial patches the integrand has degree `3p - 1` per direction, so `ceil(3p / 2)` points per span are
 /// exact; rational patches get 12.
-pub fn volume_integral(s: &NurbsSurface) -> f64 {
+fn volume_integral(s: &NurbsSurface) -> f64 {
     let n = if s.is_rational() {
         12
     } else {

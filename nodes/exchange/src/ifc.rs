@@ -524,10 +524,9 @@ fn prepare(
         let (v, a) = mesh_measures(&m.positions, &mut m.faces.iter());
         area += a;
         mesh_faces = m.faces.len();
-        if faces_closed(m.faces.iter()) {
-            volume = Some(volume.unwrap_or(0.0) + v);
-        } else {
-            volume = None;
+        // The mesh and the surfaces describe the same body: a closed B-rep already gave its volume.
+        if volume.is_none() && faces_closed(m.faces.iter()) {
+            volume = Some(v);
         }
     }
     if lo.x > hi.x {

@@ -196,6 +196,29 @@ impl<'a> Params<'a> {
         format_real(self.out, v);
         self
     }
+    /// A REAL written with at most `decimals` digits after the point (trailing zeros dropped): parses back
+    /// within half a unit of the last digit. For coordinates whose resolution the caller has chosen.
+    pub fn real_fixed(&mut self, v: f64, decimals: usize) -> &mut Self {
+        self.sep();
+        if !v.is_finite() {
+            *self.bad_real = true;
+            self.out.push_str("0.");
+            return self;
+        }
+        let start = self.out.len();
+        let _ = write!(self.out, "{v:.decimals$}");
+        if self.out[start..].contains('.') {
+            while self.out.ends_with('0') {
+                self.out.pop();
+            }
+        } else {
+            self.out.push('.');
+        }
+        if &self.out[start..] == "-0." {
+            self.out.replace_range(start.., "0.");
+        }
+        self
+    }
     /// A STRING.
     pub fn string(&mut self, s: &str) -> &mut Self {
         self.sep();

@@ -43,6 +43,11 @@ pub struct StepOptions {
     pub weld_tolerance: f64,
     /// FILE_NAME.name in the header. Default `"model.step"`.
     pub file_name: String,
+    /// Resolution of CARTESIAN_POINT coordinates relative to the diagonal of all objects' control points:
+    /// coordinates are written with the decimals that resolve `precision × diagonal` (1e-10 of a 3 m statue:
+    /// 10 decimals, 0.1 nm), about a third fewer characters than exact shortest round-trip reals. `0` writes
+    /// every coordinate exactly. Knots and weights are always exact. Default `1e-10`, range `[0, 1e-3]`.
+    pub precision: f64,
 }
 
 impl Default for StepOptions {
@@ -50,6 +55,7 @@ impl Default for StepOptions {
         Self {
             weld_tolerance: 1e-6,
             file_name: "model.step".to_string(),
+            precision: 1e-10,
         }
     }
 }
@@ -152,6 +158,8 @@ pub(crate) fn uniform(w: &[f64]) -> bool {
 struct Ctx<W: Write> {
     w: P21Writer<W>,
     points: HashMap<[u64; 3], Ref>,
+    /// Decimals of coordinates; `None` for exact reals.
+    decimals: Option<usize>,
 }
 
 impl<W: Write> Ctx<W> {
@@ -160,8 +168,21 @@ impl<W: Write> Ctx<W> {
         if let Some(&r) = self.points.get(&key) {
             return Ok(r);
         }
+        let decimals = self.decimals;
         let r = self.w.entity("CARTESIAN_POINT", |e| {
-            e.string("").reals(&[p.x, p.y, p.z]);
+            e.string("");
+            match decimals {
+                Some(d) => {
+                    e.list(|l| {
+                        for v in [p.x, p.y, p.z] {
+                            l.real_fixed(v, d);
+                        }
+                    });
+                }
+                None => {
+                    e.reals(&[p.x, p.y, p.z]);
+                }
+            }
         })?;
         self.points.insert(key, r);
         Ok(r)
@@ -353,6 +374,29 @@ impl<W: Write> Ctx<W> {
     }
 }
 
+/// Decimals resolving `precision` × the diagonal of every control point (see [`StepOptions::precision`]).
+fn coordinate_decimals(objects: &[StepObject], precision: f64) -> Option<usize> {
+    if !(precision.is_finite() && precision > 0.0) {
+        return None;
+    }
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for p in objects
+        .iter()
+        .flat_map(|o| o.surfaces.iter())
+        .flat_map(|s| s.control_points().iter())
+    {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let diag = (hi - lo).length();
+    if !(diag.is_finite() && diag > 0.0) {
+        return None;
+    }
+    let d = (-(precision * diag).log10()).ceil();
+    Some(d.clamp(0.0, 17.0) as usize)
+}
+
 /// Writes `objects` as one AP214 file to `w` (see the module docs). Deterministic: the same input gives the same
 /// bytes.
 pub fn write_step<W: Write>(
@@ -392,6 +436,7 @@ pub fn write_step<W: Write>(
     let mut cx = Ctx {
         w: P21Writer::new(w, &header)?,
         points: HashMap::new(),
+        decimals: coordinate_decimals(objects, opts.precision),
     };
     let w = &mut cx.w;
     let app = w.entity("APPLICATION_CONTEXT", |e| {

@@ -18,6 +18,7 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::output_path("path", "out/model.step", "Output file, relative to the graph file. Default out/model.step."))
             .param(ParamSpec::choice("shell", &["auto", "closed", "open"], "auto", "`auto` detects closed shells; `closed`/`open` force it. Default auto."))
             .param(ParamSpec::float("weld_tolerance", 1e-6, 0.0, 0.1, "Distance under which patch corners and edges are shared, metres. Default 1e-6."))
+            .param(ParamSpec::float("precision", 1e-10, 0.0, 1e-3, "Resolution of point coordinates relative to the model's diagonal (1e-10 of a 3 m statue = 0.1 nm); 0 writes exact reals. Knots and weights are always exact. Default 1e-10."))
             .output("report", REPORT, "Objects, surfaces, control points, entities, bytes and write time (for ExportTable)."),
         |ctx, i, p| {
             let shell = match p.str("shell") {
@@ -39,6 +40,7 @@ pub fn node() -> Arc<dyn NodeType> {
             let path = ctx.resolve(p.str("path"));
             let opts = StepOptions {
                 weld_tolerance: p.f64("weld_tolerance"),
+                precision: p.f64("precision"),
                 file_name: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
             };
             let t0 = std::time::Instant::now();

@@ -24,7 +24,7 @@ use crate::{FaceCell, PatchInfo};
 use glam::DVec3;
 use montedoro_nurbs::banded::BandedMatrix;
 use montedoro_nurbs::basis::{basis_funs, find_span};
-use montedoro_nurbs::fit::{InterpolationSystem, LeastSquaresSystem, interpolate_with_params};
+use montedoro_nurbs::fit::{InterpolationSystem, interpolate_with_params};
 use montedoro_nurbs::{NurbsCurve, NurbsError, NurbsSurface};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -69,7 +69,197 @@ fn region_corners(r: &Region) -> [u32; 4] {
 /// The shared boundary curves of a set of regions.
 pub struct Boundaries {
     uses: Vec<[Vec<SegUse>; 4]>,
+    /// One curve per layout line, on `[0, 1]`, vertex `k` of `n` at `k/n`.
     curves: Vec<Option<NurbsCurve>>,
+    /// Where each segment lies on its line.
+    seg_line: Vec<SegOnLine>,
+    /// Side vertex chains per region (vertices identified by position).
+    chains: Vec<[Vec<u32>; 4]>,
+    positions: Vec<DVec3>,
+}
+
+/// A segment's place on its line: line index, vertex index range `[k0, k1]` on the line (`k0 < k1`), the line's
+/// vertex count minus one, and whether the segment's stored chain runs along the line.
+#[derive(Debug, Clone, Copy)]
+struct SegOnLine {
+    line: usize,
+    k0: usize,
+    k1: usize,
+    n: usize,
+    forward: bool,
+}
+
+/// A layout line: segments joined end to end where the grid runs straight on through a regular vertex (across
+/// T-junctions and crossings), as one vertex chain with the segment ends marked.
+struct Line {
+    chain: Vec<u32>,
+    nodes: Vec<usize>,
+}
+
+/// Joins segments into lines. At a segment end `v` reached from `u`, the line goes on along the edge opposite
+/// `u` when `v` is a regular interior vertex and a segment starts there.
+fn build_lines(
+    topo: &QuadTopology,
+    canon: &[u32],
+    segs: &[Vec<u32>],
+) -> (Vec<Line>, Vec<SegOnLine>) {
+    // Segment by its first edge, in either direction: (a, b) -> (segment, runs forward from a).
+    let mut by_edge: HashMap<(u32, u32), (usize, bool)> = HashMap::new();
+    for (si, c) in segs.iter().enumerate() {
+        let n = c.len();
+        by_edge.insert((c[0], c[1]), (si, true));
+        by_edge.insert((c[n - 1], c[n - 2]), (si, false));
+    }
+    let straight_on = |u: u32, v: u32| -> Option<u32> {
+        if !topo.is_regular_interior(v) {
+            return None;
+        }
+        let ring = topo.ring(v);
+        let i = ring
+            .iter()
+            .position(|&h| canon[topo.dest(h) as usize] == u)?;
+        let x = canon[topo.dest(ring[(i + 2) % ring.len()]) as usize];
+        Some(x)
+    };
+    // Oriented chain of a segment.
+    let oriented = |si: usize, fw: bool| -> Vec<u32> {
+        let mut c = segs[si].clone();
+        if !fw {
+            c.reverse();
+        }
+        c
+    };
+    let mut seg_line = vec![
+        SegOnLine {
+            line: usize::MAX,
+            k0: 0,
+            k1: 0,
+            n: 0,
+            forward: true,
+        };
+        segs.len()
+    ];
+    let mut lines = Vec::new();
+    for start in 0..segs.len() {
+        if seg_line[start].line != usize::MAX {
+            continue;
+        }
+        let mut taken = vec![start];
+        let mut parts: std::collections::VecDeque<(usize, bool)> = [(start, true)].into();
+        // Forward.
+        loop {
+            let &(si, fw) = parts.back().expect("non-empty");
+            let c = oriented(si, fw);
+            let (u, v) = (c[c.len() - 2], c[c.len() - 1]);
+            let Some(x) = straight_on(u, v) else { break };
+            match by_edge.get(&(v, x)) {
+                Some(&(sj, fwj)) if !taken.contains(&sj) && seg_line[sj].line == usize::MAX => {
+                    taken.push(sj);
+                    parts.push_back((sj, fwj));
+                }
+                _ => break,
+            }
+        }
+        // Backward.
+        loop {
+            let &(si, fw) = parts.front().expect("non-empty");
+            let c = oriented(si, fw);
+            let (u, v) = (c[1], c[0]);
+            let Some(x) = straight_on(u, v) else { break };
+            match by_edge.get(&(v, x)) {
+                Some(&(sj, fwj)) if !taken.contains(&sj) && seg_line[sj].line == usize::MAX => {
+                    taken.push(sj);
+                    // That segment runs from v to x: the line runs it backwards.
+                    parts.push_front((sj, !fwj));
+                }
+                _ => break,
+            }
+        }
+        let li = lines.len();
+        let mut chain: Vec<u32> = Vec::new();
+        let mut nodes = vec![0usize];
+        let total: usize = parts.iter().map(|&(si, _)| segs[si].len() - 1).sum();
+        for &(si, fw) in &parts {
+            let c = oriented(si, fw);
+            let k0 = chain.len().saturating_sub(1);
+            if chain.is_empty() {
+                chain.extend_from_slice(&c);
+            } else {
+                chain.extend_from_slice(&c[1..]);
+            }
+            let k1 = chain.len() - 1;
+            nodes.push(k1);
+            seg_line[si] = SegOnLine {
+                line: li,
+                k0,
+                k1,
+                n: total,
+                forward: fw,
+            };
+        }
+        lines.push(Line { chain, nodes });
+    }
+    (lines, seg_line)
+}
+
+/// A clamped cubic through every node of the line (weighted least squares, nodes weighted 1e8) approximating
+/// its other vertices to `tol`, vertex `k` of `n` at `k/n`, interior knots equally spaced on the vertex grid
+/// and at least two vertices apart (denser least-squares knots are ill-conditioned); past that, interpolation
+/// through every vertex (averaging knots `2/n..(n-2)/n`).
+fn fit_line(topo: &QuadTopology, line: &Line, tol: f64) -> Result<NurbsCurve, NurbsError> {
+    let pts: Vec<DVec3> = line
+        .chain
+        .iter()
+        .map(|&v| topo.positions[v as usize])
+        .collect();
+    let n = pts.len() - 1;
+    let params = uniform(n);
+    if n < 3 {
+        let c = interpolate_with_params(&pts, &params, n)?;
+        return c.elevate_degree(P - n);
+    }
+    let mut weight = vec![1.0; n + 1];
+    for &k in &line.nodes {
+        weight[k] = 1e8;
+    }
+    // At least as many control points as nodes, or the nodes cannot all be met.
+    let mut spans = line.nodes.len().saturating_sub(P).max(1);
+    loop {
+        if 2 * spans > n {
+            let mut knots = vec![0.0; P + 1];
+            knots.extend((2..=n - 2).map(|i| i as f64 / n as f64));
+            knots.extend([1.0; P + 1]);
+            let cps = InterpolationSystem::new(&params, P, &knots)?.solve(&pts);
+            return NurbsCurve::new(P, knots, cps, None);
+        }
+        let mut knots = vec![0.0; P + 1];
+        knots.extend((1..spans).map(|j| ((j * n) as f64 / spans as f64).round() / n as f64));
+        knots.extend([1.0; P + 1]);
+        let count = spans + P;
+        let rows = basis_rows(&knots, count, &params);
+        let mut a = BandedMatrix::zeros(count, P, P);
+        let mut b = vec![DVec3::ZERO; count];
+        for ((f, v), (&w, &q)) in rows.iter().zip(weight.iter().zip(&pts)) {
+            for i in 0..=P {
+                b[f + i] += w * v[i] * q;
+                for j in 0..=P {
+                    a.add(f + i, f + j, w * v[i] * v[j]);
+                }
+            }
+        }
+        a.factor()?;
+        a.solve_in_place(&mut b);
+        let curve = NurbsCurve::new(P, knots, b, None)?;
+        // Nodes are shared with the crossing lines: they must be met to rounding, the rest to `tol`.
+        let nodes_met = line
+            .nodes
+            .iter()
+            .all(|&k| curve.point(params[k]).distance(pts[k]) <= 1e-9 * (1.0 + pts[k].length()));
+        if nodes_met && (0..=n).all(|k| curve.point(params[k]).distance(pts[k]) <= tol) {
+            return Ok(curve);
+        }
+        spans += spans.div_ceil(2);
+    }
 }
 
 impl Boundaries {
@@ -160,55 +350,26 @@ impl Boundaries {
             }
             uses.push(out_sides);
         }
-        let curves: Vec<Option<NurbsCurve>> = segs
+        let (lines, seg_line) = build_lines(topo, &canon, &segs);
+        let curves: Vec<Option<NurbsCurve>> = lines
             .par_iter()
-            .map(|chain| fit_segment(topo, chain, tol).ok())
+            .map(|l| fit_line(topo, l, tol).ok())
             .collect();
-        Self { uses, curves }
+        Self {
+            uses,
+            curves,
+            seg_line,
+            chains,
+            positions: topo.positions.clone(),
+        }
     }
 
     /// The four side curves of region `r` (index `ri`), each on `[0, 1]`.
     fn sides(&self, ri: usize) -> Option<[NurbsCurve; 4]> {
         let u = &self.uses[ri];
-        let c = |s: usize| side_curve(&u[s], &self.curves);
+        let ch = &self.chains[ri];
+        let c = |s: usize| side_curve(&u[s], &ch[s], &self.curves, &self.seg_line, &self.positions);
         Some([c(0)?, c(1)?, c(2)?, c(3)?])
-    }
-}
-
-/// A clamped cubic through the chain's end vertices approximating the others to `tol`, vertex `k` of `n` at
-/// parameter `k/n` and every interior knot at one of those parameters. Grid-aligned knots keep the knot vectors
-/// of a patch's opposite sides (and their union) within the patch's own vertex parameters, so a patch never has
-/// more spans than quads.
-fn fit_segment(topo: &QuadTopology, chain: &[u32], tol: f64) -> Result<NurbsCurve, NurbsError> {
-    let pts: Vec<DVec3> = chain.iter().map(|&v| topo.positions[v as usize]).collect();
-    let n = pts.len() - 1;
-    if n < 3 {
-        let c = interpolate_with_params(&pts, &uniform(n), n)?;
-        return c.elevate_degree(P - n);
-    }
-    let params = uniform(n);
-    // Interior knots equally spaced on the grid, their count raised by half until the tolerance is met. Spacing stays at
-    // two or more vertices: denser least-squares knots are ill-conditioned (the curve swings between vertices), so
-    // past that the segment is interpolated (averaging knots: every parameter from 2/n to (n-2)/n).
-    let mut spans = 1usize;
-    loop {
-        if 2 * spans > n {
-            let mut knots = vec![0.0; P + 1];
-            knots.extend((2..=n - 2).map(|i| i as f64 / n as f64));
-            knots.extend([1.0; P + 1]);
-            let pts_c = InterpolationSystem::new(&params, P, &knots)?.solve(&pts);
-            return NurbsCurve::new(P, knots, pts_c, None);
-        }
-        let mut knots = vec![0.0; P + 1];
-        knots.extend((1..spans).map(|j| ((j * n) as f64 / spans as f64).round() / n as f64));
-        knots.extend([1.0; P + 1]);
-        let count = spans + P;
-        let sys = LeastSquaresSystem::new(&params, P, &knots, count)?;
-        let curve = NurbsCurve::new(P, knots, sys.solve(&pts), None)?;
-        if (0..=n).all(|k| curve.point(params[k]).distance(pts[k]) <= tol) {
-            return Ok(curve);
-        }
-        spans += spans.div_ceil(2);
     }
 }
 
@@ -216,30 +377,81 @@ fn uniform(n: usize) -> Vec<f64> {
     (0..=n).map(|k| k as f64 / n as f64).collect()
 }
 
-/// Joins a side's segments into one curve on `[0, 1]`, segment `[a0, a1]` of `n` on `[a0/n, a1/n]`.
-fn side_curve(uses: &[SegUse], curves: &[Option<NurbsCurve>]) -> Option<NurbsCurve> {
+/// Line `c` (on `[0, 1]`, vertex `k` of `n` at `k/n`) restricted to vertices `[k0, k1]`, on `[0, 1]`.
+fn restrict(c: &NurbsCurve, k0: usize, k1: usize, n: usize) -> Option<NurbsCurve> {
+    let (t0, t1) = (k0 as f64 / n as f64, k1 as f64 / n as f64);
+    let mut c = c.clone();
+    if k1 < n {
+        c = c.split_at(t1).ok()?.0;
+    }
+    if k0 > 0 {
+        c = c.split_at(t0).ok()?.1;
+    }
+    c.reparametrize(0.0, 1.0).ok()
+}
+
+/// A side's curve on `[0, 1]`: consecutive segments on one line in one direction become one exact restriction
+/// of that line (C2 across T-junctions); runs on different lines are joined C0. Run `[a0, a1]` of a side of `n`
+/// quads sits on `[a0/n, a1/n]`; run ends are snapped onto their vertices (the line passes them to rounding).
+fn side_curve(
+    uses: &[SegUse],
+    chain: &[u32],
+    curves: &[Option<NurbsCurve>],
+    seg_line: &[SegOnLine],
+    positions: &[DVec3],
+) -> Option<NurbsCurve> {
+    // (line, along the line, first line vertex, last line vertex, line n, side a0, side a1)
+    let mut runs: Vec<(usize, bool, usize, usize, usize, usize, usize)> = Vec::new();
+    for u in uses {
+        let sl = seg_line.get(u.seg)?;
+        let along = sl.forward != u.reversed;
+        let (s, e) = if along {
+            (sl.k0, sl.k1)
+        } else {
+            (sl.k1, sl.k0)
+        };
+        if let Some(last) = runs.last_mut()
+            && last.0 == sl.line
+            && last.1 == along
+            && last.3 == s
+            && last.6 == u.a0
+        {
+            last.3 = e;
+            last.6 = u.a1;
+            continue;
+        }
+        runs.push((sl.line, along, s, e, sl.n, u.a0, u.a1));
+    }
     let n = uses.last()?.a1 as f64;
     let mut knots: Vec<f64> = Vec::new();
     let mut points: Vec<DVec3> = Vec::new();
-    for (k, u) in uses.iter().enumerate() {
-        let c = curves.get(u.seg)?.as_ref()?;
-        let c = if u.reversed { c.reversed() } else { c.clone() };
-        let (t0, t1) = (u.a0 as f64 / n, u.a1 as f64 / n);
+    for (k, &(line, along, s, e, ln, a0, a1)) in runs.iter().enumerate() {
+        let c = curves.get(line)?.as_ref()?;
+        let c = if along {
+            restrict(c, s, e, ln)?
+        } else {
+            restrict(c, e, s, ln)?.reversed()
+        };
+        let (t0, t1) = (a0 as f64 / n, a1 as f64 / n);
         let c = c.reparametrize(t0, t1).ok()?;
         let kn = c.knots();
         let inner = &kn[P + 1..kn.len() - P - 1];
+        let mut cps = c.control_points().to_vec();
+        let last = cps.len() - 1;
+        cps[0] = positions[*chain.get(a0)? as usize];
+        cps[last] = positions[*chain.get(a1)? as usize];
         if k == 0 {
             knots.extend(std::iter::repeat_n(t0, P + 1));
-            points.extend_from_slice(c.control_points());
+            points.extend_from_slice(&cps);
         } else {
             knots.extend(std::iter::repeat_n(t0, P));
-            points.extend_from_slice(&c.control_points()[1..]);
+            points.extend_from_slice(&cps[1..]);
         }
         knots.extend_from_slice(inner);
     }
     knots.extend(std::iter::repeat_n(1.0, P + 1));
-    // Every knot is a grid parameter a/n in exact arithmetic; snap away the rounding of the reparametrisation
-    // so that the union with the opposite side is exact.
+    // Every knot is a grid parameter a/n in exact arithmetic; snap away the rounding of the restriction and
+    // reparametrisation so that the union with the opposite side is exact.
     for k in &mut knots {
         *k = (*k * n).round() / n;
     }
