@@ -228,18 +228,24 @@ def test_bunny_scan_against_cloudcompare_and_open3d(scan, cli, cloudcompare, tmp
     assert ours_json["stats"]["mean_abs"] < 1e-3
 
 
-@pytest.mark.parametrize("level", [6, CC_LEVEL, 9])
-def test_sceaux_castle_against_cloudcompare_and_open3d(level, cli, cloudcompare, tmp_path):
+def sceaux(tmp_path):
+    """The Sceaux SfM cloud and mesh, and copies shifted near the origin for CloudCompare (it works
+    in 32-bit floats; the shift is exact in f64)."""
     _require_data()
     cloud = DATA / "buildings" / "sceaux_castle_sparse_sfm.ply"
     mesh = DATA / "buildings" / "sceaux_castle_mesh.ply"
     pts = read_ply_vertices(cloud)
-    # CloudCompare works in 32-bit floats: shift both near the origin first (exactly, in f64).
     shift = np.round(read_ply_vertices(mesh).mean(axis=0), 3)
     cloud_ply = tmp_path / "cloud.ply"
     write_ply_points(cloud_ply, pts - shift)
     mesh_ply = tmp_path / "mesh.ply"
     write_ply_mesh(mesh_ply, read_ply_vertices(mesh) - shift, read_ply_faces(mesh))
+    return cloud, mesh, pts, cloud_ply, mesh_ply
+
+
+@pytest.mark.parametrize("level", [6, CC_LEVEL, 9])
+def test_sceaux_castle_against_cloudcompare_and_open3d(level, cli, cloudcompare, tmp_path):
+    cloud, mesh, pts, cloud_ply, mesh_ply = sceaux(tmp_path)
     # The sparse SfM cloud has many far-off points closest to mesh vertices and edges where the
     # sign is a tie between triangles (1,876 of 12,683; 46 of them flip with the default tie rule).
     cc_d = run_cc(cloudcompare, cloud_ply, mesh_ply, tmp_path, level=level)
@@ -252,15 +258,7 @@ def test_sceaux_default_tie_rule_differs_only_at_edges_and_vertices(cli, cloudco
     """Without the CloudCompare tie mode (and with CloudCompare choosing its own level), signs may
     differ only where the closest feature is an edge or vertex; statistics agree after adopting
     CC's sign there."""
-    _require_data()
-    cloud = DATA / "buildings" / "sceaux_castle_sparse_sfm.ply"
-    mesh = DATA / "buildings" / "sceaux_castle_mesh.ply"
-    pts = read_ply_vertices(cloud)
-    shift = np.round(read_ply_vertices(mesh).mean(axis=0), 3)
-    cloud_ply = tmp_path / "cloud.ply"
-    write_ply_points(cloud_ply, pts - shift)
-    mesh_ply = tmp_path / "mesh.ply"
-    write_ply_mesh(mesh_ply, read_ply_vertices(mesh) - shift, read_ply_faces(mesh))
+    cloud, mesh, pts, cloud_ply, mesh_ply = sceaux(tmp_path)
     cc_d = run_cc(cloudcompare, cloud_ply, mesh_ply, tmp_path)
     ours_json, ours_d, feature = run_ours(cli, cloud, mesh, tmp_path)
     flips = compare("sceaux default", ours_json, ours_d, feature, cc_d, open3d_unsigned(mesh, pts),

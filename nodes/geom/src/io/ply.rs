@@ -869,6 +869,18 @@ fn read_body<S: Src>(
 }
 
 #[allow(clippy::too_many_arguments)] // internal helper; the arguments are the parse context
+/// The error for vertex `i` (record at byte `at`) with the non-finite position `p`.
+fn non_finite(path: &Path, at: usize, i: usize, p: DVec3) -> IoError {
+    perr(
+        path,
+        Position::Byte(at as u64),
+        format!(
+            "vertex {i} has a non-finite coordinate ({}, {}, {})",
+            p.x, p.y, p.z
+        ),
+    )
+}
+
 fn read_vertices_fixed(
     body: &[u8],
     start: usize,
@@ -978,14 +990,11 @@ fn read_vertices_fixed(
             .collect();
         let i = bad.into_inner();
         if i != usize::MAX {
-            let p = out.pos[i] + origin;
-            return Err(perr(
+            return Err(non_finite(
                 path,
-                Position::Byte((h.body_start + start + i * stride) as u64),
-                format!(
-                    "vertex {i} has a non-finite coordinate ({}, {}, {})",
-                    p.x, p.y, p.z
-                ),
+                h.body_start + start + i * stride,
+                i,
+                out.pos[i] + origin,
             ));
         }
         if let Some([or, og, ob]) = rgb {
@@ -1011,14 +1020,7 @@ fn read_vertices_fixed(
     for r in results {
         match r {
             Err((i, p)) => {
-                return Err(perr(
-                    path,
-                    Position::Byte((h.body_start + start + i * stride) as u64),
-                    format!(
-                        "vertex {i} has a non-finite coordinate ({}, {}, {})",
-                        p.x, p.y, p.z
-                    ),
-                ));
+                return Err(non_finite(path, h.body_start + start + i * stride, i, p));
             }
             Ok(o) => match &mut all {
                 None => {
