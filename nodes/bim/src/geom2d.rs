@@ -223,15 +223,7 @@ pub fn simplify_closed(pts: &[DVec2], tol: f64) -> Vec<DVec2> {
     out
 }
 
-/// Signed area of a ring (positive when counter-clockwise).
-pub fn signed_area(r: &[DVec2]) -> f64 {
-    let n = r.len();
-    let mut a = 0.0;
-    for i in 0..n {
-        a += r[i].perp_dot(r[(i + 1) % n]);
-    }
-    0.5 * a
-}
+pub use montedoro_geom::rings::{inside_even_odd, signed_area};
 
 /// Convex hull (counter-clockwise, no collinear points) by the monotone chain.
 pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
@@ -327,21 +319,4 @@ pub fn self_intersects(pts: &[DVec2], closed: bool) -> bool {
         }
     }
     false
-}
-
-/// Even-odd point-in-polygon test over several rings.
-pub fn inside_even_odd(p: DVec2, rings: &[Vec<DVec2>]) -> bool {
-    let mut inside = false;
-    for r in rings {
-        for i in 0..r.len() {
-            let (a, b) = (r[i], r[(i + 1) % r.len()]);
-            if (a.y > p.y) != (b.y > p.y) {
-                let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-                if x > p.x {
-                    inside = !inside;
-                }
-            }
-        }
-    }
-    inside
 }

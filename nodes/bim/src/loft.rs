@@ -4,15 +4,15 @@
 //! NURBS side faces and planar caps. Every result carries a tessellated mesh for preview, C2M
 //! and fallback export.
 
-use crate::geom2d::{Rect2, inside_even_odd, signed_area};
+use crate::geom2d::Rect2;
 use crate::slice::Profile;
 use glam::{DVec2, DVec3};
+use montedoro_geom::rings::{RingError, orient_rings, triangulate_rings};
 use montedoro_geom::{Mesh, Plane, Polyline};
 use montedoro_nurbs::fit::approximate_sections_to_tolerance;
 use montedoro_nurbs::skin::loft;
 use montedoro_nurbs::tess::tessellate_surface;
 use montedoro_nurbs::{NurbsCurve, NurbsError, NurbsSurface, Parametrization};
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 /// A planar face bounded by polygon loops (a cap of a solid), for exporters that write planar
 /// faces with bounds.
@@ -469,95 +469,22 @@ pub fn extrude_curve(
     })
 }
 
-/// Normalised rings: outer counter-clockwise, holes clockwise, validated.
 fn prepare_rings(outer: &[DVec2], holes: &[Vec<DVec2>]) -> Result<Vec<Vec<DVec2>>, LoftError> {
-    let mut rings = Vec::with_capacity(holes.len() + 1);
-    for (ri, r) in std::iter::once(outer)
-        .chain(holes.iter().map(Vec::as_slice))
-        .enumerate()
-    {
-        let mut r = r.to_vec();
-        r.dedup();
-        if r.len() > 1 && r.first() == r.last() {
-            r.pop();
-        }
-        if r.iter().any(|p| !p.is_finite()) {
-            return Err(LoftError::Outline {
-                ring: ri,
-                vertex: 0,
-            });
-        }
-        let a = signed_area(&r);
-        if r.len() < 3 || a.abs() < 1e-12 {
-            return Err(LoftError::Outline {
-                ring: ri,
-                vertex: 0,
-            });
-        }
-        if (a > 0.0) != (ri == 0) {
-            r.reverse();
-        }
-        rings.push(r);
-    }
-    Ok(rings)
+    Ok(orient_rings(outer, holes)?)
 }
 
-/// Triangles (indices into the concatenated rings) of the region inside the outer ring and
-/// outside the holes, counter-clockwise.
 fn triangulate(rings: &[Vec<DVec2>]) -> Result<Vec<[u32; 3]>, LoftError> {
-    let all: Vec<DVec2> = rings.iter().flatten().copied().collect();
-    let n = all.len();
-    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
-        ConstrainedDelaunayTriangulation::new();
-    let mut handles = Vec::with_capacity(n);
-    for (ri, r) in rings.iter().enumerate() {
-        for (vi, p) in r.iter().enumerate() {
-            let h = cdt
-                .insert(Point2::new(p.x, p.y))
-                .map_err(|_| LoftError::Outline {
-                    ring: ri,
-                    vertex: vi,
-                })?;
-            if h.index() != handles.len() {
-                return Err(LoftError::Outline {
-                    ring: ri,
-                    vertex: vi,
-                });
-            }
-            handles.push(h);
-        }
+    Ok(triangulate_rings(rings)?)
+}
+
+impl From<RingError> for LoftError {
+    fn from(e: RingError) -> Self {
+        let (ring, vertex) = match e {
+            RingError::DegenerateRing { ring } | RingError::NonFinite { ring } => (ring, 0),
+            RingError::Intersecting { ring, vertex } => (ring, vertex),
+        };
+        LoftError::Outline { ring, vertex }
     }
-    let mut base = 0;
-    for (ri, r) in rings.iter().enumerate() {
-        for vi in 0..r.len() {
-            let (a, b) = (handles[base + vi], handles[base + (vi + 1) % r.len()]);
-            if cdt.try_add_constraint(a, b).len() != 1 {
-                return Err(LoftError::Outline {
-                    ring: ri,
-                    vertex: vi,
-                });
-            }
-        }
-        base += r.len();
-    }
-    let mut tris = Vec::new();
-    for f in cdt.inner_faces() {
-        let v = f.vertices().map(|v| v.fix().index());
-        if v.iter().any(|&i| i >= n) {
-            continue;
-        }
-        let p = v.map(|i| all[i]);
-        if !inside_even_odd((p[0] + p[1] + p[2]) / 3.0, rings) {
-            continue;
-        }
-        let t = v.map(|i| i as u32);
-        tris.push(if (p[1] - p[0]).perp_dot(p[2] - p[0]) > 0.0 {
-            t
-        } else {
-            [t[0], t[2], t[1]]
-        });
-    }
-    Ok(tris)
 }
 
 /// A planar cap: the region of `plane` inside `outer` and outside `holes` (plane coordinates;

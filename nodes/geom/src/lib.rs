@@ -22,6 +22,7 @@ pub mod c2m;
 pub mod io;
 pub mod ops;
 pub mod render;
+pub mod rings;
 pub mod rng;
 pub mod spatial;
 pub mod synthetic;
