@@ -514,7 +514,9 @@ fn surface_normal_near(bvh: &TriangleBvh, c: DVec3, r: f64) -> DVec3 {
     if n == DVec3::ZERO { n0 } else { n }
 }
 
-/// Faces whose normal opposes the input surface beneath them.
+/// Faces whose normal opposes the input surface beneath them, and quads with a corner whose
+/// Jacobian (the cross product of its two sides, against the surface normal) is not positive:
+/// bow-ties and darts, which shell solvers reject and which make the mesh cross itself.
 fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
     let faces: Vec<&[u32]> = poly.faces.iter().collect();
     faces
@@ -527,7 +529,16 @@ fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
                 .map(|&v| poly.pos[v as usize].distance(c))
                 .fold(0.0, f64::max);
             let n = newell(&poly.pos, f);
-            (n.dot(surface_normal_near(bvh, c, r)) <= 0.0).then_some(fi)
+            let ns = surface_normal_near(bvh, c, r);
+            let k = f.len();
+            let bad_corner = k == 4
+                && (0..k).any(|i| {
+                    let p = poly.pos[f[i] as usize];
+                    let next = poly.pos[f[(i + 1) % k] as usize] - p;
+                    let prev = poly.pos[f[(i + k - 1) % k] as usize] - p;
+                    next.cross(prev).dot(ns) <= 0.0
+                });
+            (n.dot(ns) <= 0.0 || bad_corner).then_some(fi)
         })
         .collect()
 }
