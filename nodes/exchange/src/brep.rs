@@ -754,6 +754,34 @@ mod tests {
         assert!((v - std::f64::consts::PI * 0.25 * 2.0).abs() < 1e-10, "{v}");
     }
 
+    /// A flat bilinear patch over `[x0, x1] × [y0, y1]`, normal +z.
+    fn flat(x0: f64, x1: f64, y0: f64, y1: f64) -> NurbsSurface {
+        let k = vec![0.0, 0.0, 1.0, 1.0];
+        let p = vec![
+            DVec3::new(x0, y0, 0.0),
+            DVec3::new(x0, y1, 0.0),
+            DVec3::new(x1, y0, 0.0),
+            DVec3::new(x1, y1, 0.0),
+        ];
+        NurbsSurface::new(1, 1, k.clone(), k, p, 2, 2, None).expect("flat")
+    }
+
+    #[test]
+    fn t_junction_splits_the_long_side_into_shared_edges() {
+        // A tall patch on the left, two stacked on the right: B's and C's shared corner lies in
+        // the middle of A's right side.
+        let s = [
+            flat(0.0, 1.0, 0.0, 2.0),
+            flat(1.0, 2.0, 0.0, 1.0),
+            flat(1.0, 2.0, 1.0, 2.0),
+        ];
+        let t = build(&s, 1e-9).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(t.faces[0].bound.len(), 5, "A's right side in two pieces");
+        assert_eq!(t.edges.len(), 10);
+        assert_eq!(t.open_edges, 7, "only the outer boundary is open");
+        assert_eq!(t.shells.len(), 1);
+    }
+
     #[test]
     fn open_patch_set_is_open() {
         let s = shapes::wavy_sheet(3, 2, 1.0);
