@@ -46,7 +46,8 @@ def church(tmp_path_factory):
 @pytest.fixture(scope="module")
 def statue(tmp_path_factory):
     d = tmp_path_factory.mktemp("statue")
-    return d, run_graph("statue.ron", d, "statue.triangles=120000", "statue.points=60000", "quads.faces=6000")
+    # The graph's own TIN and quad counts (they remesh without self-intersections: one closed solid).
+    return d, run_graph("statue.ron", d, "statue.points=60000")
 
 
 @pytest.fixture(scope="module")
