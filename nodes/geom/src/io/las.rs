@@ -24,10 +24,19 @@ fn lerr(path: &Path, e: las::Error) -> IoError {
     }
 }
 
-/// Reads a LAS or LAZ cloud.
+/// Reads a LAS or LAZ cloud from borrowed bytes (copied: the las reader owns its source).
 pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointCloud, IoError> {
-    let mut reader =
-        las::Reader::new(std::io::Cursor::new(bytes.to_vec())).map_err(|e| lerr(path, e))?;
+    read_owned(bytes.to_vec(), path, format)
+}
+
+/// Reads a LAS or LAZ cloud from the file's bytes.
+pub(crate) fn read_owned(
+    bytes: Vec<u8>,
+    path: &Path,
+    format: Format,
+) -> Result<PointCloud, IoError> {
+    let len = bytes.len();
+    let mut reader = las::Reader::new(std::io::Cursor::new(bytes)).map_err(|e| lerr(path, e))?;
     let header = reader.header().clone();
     let declared = header.number_of_points();
     let pf = header.point_format();
@@ -41,7 +50,7 @@ pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointClo
     } else {
         pf.len().max(1) as usize
     };
-    let cap = (declared as usize).min(bytes.len() / min_record);
+    let cap = (declared as usize).min(len / min_record);
     let mut cloud = PointCloud {
         positions: Vec::with_capacity(cap),
         intensity: Some(Vec::with_capacity(cap)),
@@ -54,14 +63,14 @@ pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointClo
     let mut first = true;
     let mut read = 0u64;
     let record_len = u64::from(pf.len()).max(1);
-    if !pf.is_compressed && declared > bytes.len() as u64 / record_len {
+    if !pf.is_compressed && declared > len as u64 / record_len {
         return Err(IoError::parse(
             path,
             format,
             Position::Point(0),
             format!(
                 "header declares {declared} points of {record_len} bytes, the file holds at most {}",
-                bytes.len() as u64 / record_len
+                len as u64 / record_len
             ),
         ));
     }
@@ -82,27 +91,46 @@ pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointClo
             ));
         }
         let start = cloud.positions.len();
-        // Positions on one thread, the other columns on another.
-        let (positions, ()) = rayon::join(
-            || -> Result<Vec<DVec3>, u64> {
-                let mut out = Vec::with_capacity(pd.len());
+        if first {
+            if let (Some(x), Some(y), Some(z)) = (pd.x().next(), pd.y().next(), pd.z().next())
+                && origin == DVec3::ZERO
+            {
+                let a = DVec3::new(x, y, z);
+                if a.is_finite() {
+                    origin = suggested_origin(a);
+                }
+            }
+            first = false;
+        }
+        // Positions (relative to the origin, straight into the cloud) on one thread, the other
+        // columns on another.
+        let PointCloud {
+            positions,
+            intensity,
+            classification,
+            scan_id,
+            ..
+        } = &mut cloud;
+        let (bad, ()) = rayon::join(
+            || -> Option<u64> {
+                positions.reserve(pd.len());
                 for (i, ((x, y), z)) in pd.x().zip(pd.y()).zip(pd.z()).enumerate() {
                     let a = DVec3::new(x, y, z);
                     if !a.is_finite() {
-                        return Err(read + i as u64);
+                        return Some(read + i as u64);
                     }
-                    out.push(a);
+                    positions.push(a - origin);
                 }
-                Ok(out)
+                None
             },
             || {
-                if let Some(v) = cloud.intensity.as_mut() {
+                if let Some(v) = intensity.as_mut() {
                     v.extend(pd.intensity().map(f32::from));
                 }
-                if let Some(v) = cloud.classification.as_mut() {
+                if let Some(v) = classification.as_mut() {
                     v.extend(pd.classification());
                 }
-                if let Some(v) = cloud.scan_id.as_mut() {
+                if let Some(v) = scan_id.as_mut() {
                     v.extend(pd.point_source_id().map(u32::from));
                 }
                 if has_color && let Some(rgb) = pd.rgb() {
@@ -113,23 +141,14 @@ pub(crate) fn read(bytes: &[u8], path: &Path, format: Format) -> Result<PointClo
                 }
             },
         );
-        let positions = positions.map_err(|at| {
-            IoError::parse(
+        if let Some(at) = bad {
+            return Err(IoError::parse(
                 path,
                 format,
                 Position::Point(at),
                 format!("point {at} has a non-finite coordinate"),
-            )
-        })?;
-        if first && let Some(&a) = positions.first() {
-            if origin == DVec3::ZERO {
-                origin = suggested_origin(a);
-            }
-            first = false;
+            ));
         }
-        cloud
-            .positions
-            .extend(positions.iter().map(|&a| a - origin));
         read += (cloud.positions.len() - start) as u64;
     }
     cloud.origin = origin;

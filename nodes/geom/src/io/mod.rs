@@ -323,7 +323,11 @@ fn read_all(path: &Path) -> Result<Vec<u8>, IoError> {
 pub fn read_cloud(path: &Path) -> Result<PointCloud, IoError> {
     let bytes = read_all(path)?;
     let format = detect(path, &bytes)?;
-    cloud_from(&bytes, format, path)
+    match format {
+        // The las reader owns its source: hand it the buffer instead of a copy.
+        Format::Las | Format::Laz => las::read_owned(bytes, path, format),
+        _ => cloud_from(&bytes, format, path),
+    }
 }
 
 /// Reads a mesh from PLY, OBJ, OFF or STL.
