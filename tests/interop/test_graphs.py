@@ -229,3 +229,29 @@ def test_statue_fem_input_is_written_with_bronze(statue):
     assert "*MATERIAL" in text.upper() and "*DLOAD" in text.upper() and "GRAV" in text.upper()
     assert "1.1e+11" in text.lower() or "110000000000" in text or "1.1E+11" in text
     assert report["fem"]["metrics"]["fem"]["fixed_nodes"] > 0
+
+
+def test_statue_quad_shell_solves_in_calculix(statue, tmp_path):
+    """The statue graph's own repaired quad mesh as bronze S4 shells (per-element normals): ccx
+    solves it, the base carries the load, and the statue sags by a fraction of a millimetre."""
+    ccx = shutil.which("ccx")
+    assert ccx, "CalculiX ccx is not installed: run .ci/setup-interop.sh"
+    d, _ = statue
+    shutil.copy(d / "out" / "statue.inp", tmp_path / "statue.inp")
+    res = subprocess.run([ccx, "-i", "statue"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0 and "*ERROR" not in out, out[-2000:]
+    text = (tmp_path / "statue.dat").read_text().splitlines()
+    i = next(k for k, l in enumerate(text) if "total force" in l and "FIXED" in l.upper())
+    fz = float(text[i + 2].split()[2])
+    # Upward reaction of the order of the bronze shell's weight (rho g t A: about 5.9 kN here; ccx
+    # reports 5.2 kN for the expanded shell, see the closing notes).
+    assert 3000.0 < fz < 9000.0, fz
+    j = next(k for k, l in enumerate(text) if "displacements" in l)
+    disp = []
+    for line in text[j + 2:]:
+        w = line.split()
+        if len(w) != 4 or not w[0].isdigit():
+            break
+        disp.append([float(v) for v in w[1:]])
+    assert len(disp) > 1000 and max(abs(v) for r in disp for v in r) < 0.01

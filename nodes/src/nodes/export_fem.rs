@@ -90,7 +90,7 @@ fn supported_only(
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ExportFEM", 1)
+        NodeSpec::new("ExportFEM", 2)
             .name("Export FEM")
             .category("Output")
             .doc("Writes a CalculiX/Abaqus .inp: shell elements (S4 on quads; S6/S8R with midside nodes where there are triangles, since S3 locks) on each element's mesh with a thickness, the element's material (E, ν, ρ from AssignMaterial), one element set per element, the nodes near the base fixed, and gravity in a linear static step. Run it with `ccx -i NAME`. For solid tetrahedra, mesh the STEP export with gmsh (see ARCHITECTURE.md).")

@@ -742,6 +742,21 @@ impl std::fmt::Display for Real {
 }
 
 /// Writes node numbers 16 to a line, each line ending in a comma.
+/// Newell normal of a polygon (length twice its area for planar polygons).
+fn newell(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
+    let pts: Vec<DVec3> = points.collect();
+    let mut n = DVec3::ZERO;
+    for i in 0..pts.len() {
+        let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+        n += DVec3::new(
+            (a.y - b.y) * (a.z + b.z),
+            (a.z - b.z) * (a.x + b.x),
+            (a.x - b.x) * (a.y + b.y),
+        );
+    }
+    n
+}
+
 fn write_id_list(w: &mut impl Write, ids: impl Iterator<Item = u32>) -> std::io::Result<()> {
     let mut k = 0;
     for id in ids {
@@ -835,6 +850,42 @@ fn emit(w: &mut impl Write, model: &FemModel, pr: &Prepared) -> std::io::Result<
                             }
                             id += 1;
                         }
+                    }
+                }
+                // Every element node gets its element's own normal. CalculiX expands shells into
+                // bricks along nodal normals; averaged normals invert the bricks where a thin, sharply
+                // curved surface (a statue's fingers and folds) turns within a thickness, and it splits
+                // nodes whose element normals differ itself.
+                writeln!(w, "*NORMAL")?;
+                let mut id = p.first_element as usize;
+                for face in fp.mesh.faces.iter() {
+                    for e in shell_elements(face, quadratic) {
+                        let c = e.corners();
+                        let n = newell(c.iter().map(|&v| fp.mesh.positions[v as usize]));
+                        if n.length() > 0.0 {
+                            let n = n.normalize();
+                            let mids: Vec<u32> = if is_quadratic_shell(e.ty) {
+                                element_edges(c)
+                                    .filter_map(|(a, b)| p.edges.get(&edge_key(a, b)).copied())
+                                    .collect()
+                            } else {
+                                Vec::new()
+                            };
+                            let ids = c
+                                .iter()
+                                .map(|&v| node(v))
+                                .chain(mids.iter().map(|&m| m as usize));
+                            for nid in ids {
+                                writeln!(
+                                    w,
+                                    "{id}, {nid}, {}, {}, {}",
+                                    Real(n.x),
+                                    Real(n.y),
+                                    Real(n.z)
+                                )?;
+                            }
+                        }
+                        id += 1;
                     }
                 }
             }
