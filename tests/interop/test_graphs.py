@@ -236,7 +236,7 @@ def test_statue_quad_shell_solves_in_calculix(statue, tmp_path):
     solves it, the base carries the load, and the statue sags by a fraction of a millimetre."""
     ccx = shutil.which("ccx")
     assert ccx, "CalculiX ccx is not installed: run .ci/setup-interop.sh"
-    d, _ = statue
+    d, report = statue
     shutil.copy(d / "out" / "statue.inp", tmp_path / "statue.inp")
     res = subprocess.run([ccx, "-i", "statue"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     out = res.stdout + res.stderr
@@ -244,9 +244,10 @@ def test_statue_quad_shell_solves_in_calculix(statue, tmp_path):
     text = (tmp_path / "statue.dat").read_text().splitlines()
     i = next(k for k, l in enumerate(text) if "total force" in l and "FIXED" in l.upper())
     fz = float(text[i + 2].split()[2])
-    # Upward reaction of the order of the bronze shell's weight (rho g t A: about 5.9 kN here; ccx
-    # reports 5.2 kN for the expanded shell, see the closing notes).
-    assert 3000.0 < fz < 9000.0, fz
+    # The base carries the weight of everything but the fixed nodes' own share (ccx's reaction does
+    # not include the load applied at constrained nodes): our free weight.
+    free = report["fem"]["metrics"]["fem"]["free_weight_n"]
+    assert fz == pytest.approx(free, rel=0.01), (fz, free)
     j = next(k for k, l in enumerate(text) if "displacements" in l)
     disp = []
     for line in text[j + 2:]:
