@@ -186,19 +186,23 @@ def test_statue_step_reads_back_in_open_cascade_and_gmsh(statue):
         gmsh.option.setString("Geometry.OCCTargetUnit", "M")
         gmsh.model.occ.importShapes(str(path))
         gmsh.model.occ.synchronize()
-        surfaces = gmsh.model.getEntities(2)
-        assert len(surfaces) == faces
+        assert len(gmsh.model.getEntities(2)) == faces
         assert len(gmsh.model.getEntities(3)) == 1
         bb = gmsh.model.getBoundingBox(-1, -1)
         assert 1.5 < math.dist(bb[3:], bb[:3]) < 4.0, "metres, not millimetres"
         # Merged patches mesh too: every face gets triangles.
-        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.08)
-        gmsh.model.mesh.generate(2)
-        for dim, tag in surfaces:
-            _, elems, _ = gmsh.model.mesh.getElements(dim, tag)
-            assert sum(len(e) for e in elems) > 0, f"face {tag} did not mesh"
+        mesh_every_face(gmsh, 0.08)
     finally:
         gmsh.finalize()
+
+
+def mesh_every_face(gmsh, size):
+    """Meshes the loaded model's surfaces at `size` and asserts every face got elements."""
+    gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+    gmsh.model.mesh.generate(2)
+    for dim, tag in gmsh.model.getEntities(2):
+        _, elems, _ = gmsh.model.mesh.getElements(dim, tag)
+        assert sum(len(e) for e in elems) > 0, f"face {tag} did not mesh"
 
 
 def test_statue_per_face_step_meshes_in_gmsh(statue_per_face):
@@ -212,13 +216,8 @@ def test_statue_per_face_step_meshes_in_gmsh(statue_per_face):
         gmsh.option.setString("Geometry.OCCTargetUnit", "M")
         gmsh.model.occ.importShapes(str(path))
         gmsh.model.occ.synchronize()
-        surfaces = gmsh.model.getEntities(2)
-        assert len(surfaces) == report["nurbs"]["metrics"]["to_nurbs"]["surfaces"]
-        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.05)
-        gmsh.model.mesh.generate(2)
-        for dim, tag in surfaces:
-            _, elems, _ = gmsh.model.mesh.getElements(dim, tag)
-            assert sum(len(e) for e in elems) > 0, f"face {tag} did not mesh"
+        assert len(gmsh.model.getEntities(2)) == report["nurbs"]["metrics"]["to_nurbs"]["surfaces"]
+        mesh_every_face(gmsh, 0.05)
     finally:
         gmsh.finalize()
 

@@ -7,6 +7,7 @@
 use crate::geom2d::Rect2;
 use crate::slice::Profile;
 use glam::{DVec2, DVec3};
+use montedoro_geom::plane::newell_normal;
 use montedoro_geom::rings::{RingError, orient_rings, triangulate_rings};
 use montedoro_geom::{Mesh, Plane, Polyline};
 use montedoro_nurbs::fit::approximate_sections_to_tolerance;
@@ -134,19 +135,6 @@ pub struct Loft {
     pub section_params: Vec<f64>,
     /// Largest deviation of a section point from its fitted curve.
     pub fit_max_deviation: f64,
-}
-
-fn newell_normal(r: &[DVec3]) -> DVec3 {
-    let mut n = DVec3::ZERO;
-    for i in 0..r.len() {
-        let (a, b) = (r[i], r[(i + 1) % r.len()]);
-        n += DVec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
-    }
-    n
 }
 
 /// Orients and rotates sections so consecutive ones correspond: closed rings (no repeated end

@@ -5,6 +5,7 @@
 //! Also the measures the exporters report: volume and area by Gauss–Legendre quadrature on the patches.
 
 use glam::DVec3;
+use montedoro_geom::Aabb;
 use montedoro_nurbs::{NurbsCurve, NurbsError, NurbsSurface};
 use std::collections::HashMap;
 
@@ -120,28 +121,12 @@ impl Welder {
         best.map(|(_, i)| i)
     }
     fn weld(&mut self, p: DVec3) -> usize {
-        let c = self.cell(p);
-        let mut best: Option<(f64, usize)> = None;
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(ids) = self.cells.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for &i in ids {
-                            let d = self.points[i].distance(p);
-                            if d <= self.tol && best.is_none_or(|(bd, _)| d < bd) {
-                                best = Some((d, i));
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        if let Some((_, i)) = best {
+        if let Some(i) = self.find(p) {
             return i;
         }
         let i = self.points.len();
         self.points.push(p);
-        self.cells.entry(c).or_default().push(i);
+        self.cells.entry(self.cell(p)).or_default().push(i);
         i
     }
 }
@@ -278,14 +263,8 @@ struct VertexGrid {
 
 impl VertexGrid {
     fn new(points: &[DVec3], curves: usize) -> Self {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for p in points {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
-        }
         // Cells about the size of a typical side.
-        let size = (hi - lo).max_element().max(1e-9);
+        let size = Aabb::from_points(points).size().max_element().max(1e-9);
         let cell = size / (curves.max(1) as f64).sqrt().max(1.0);
         let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
         for (i, p) in points.iter().enumerate() {

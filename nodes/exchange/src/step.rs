@@ -379,17 +379,13 @@ fn coordinate_decimals(objects: &[StepObject], precision: f64) -> Option<usize> 
     if !(precision.is_finite() && precision > 0.0) {
         return None;
     }
-    let mut lo = DVec3::splat(f64::INFINITY);
-    let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for p in objects
-        .iter()
-        .flat_map(|o| o.surfaces.iter())
-        .flat_map(|s| s.control_points().iter())
-    {
-        lo = lo.min(*p);
-        hi = hi.max(*p);
-    }
-    let diag = (hi - lo).length();
+    let diag = montedoro_geom::Aabb::from_points(
+        objects
+            .iter()
+            .flat_map(|o| o.surfaces.iter())
+            .flat_map(|s| s.control_points().iter()),
+    )
+    .diagonal();
     if !(diag.is_finite() && diag > 0.0) {
         return None;
     }

@@ -60,3 +60,18 @@ impl Plane {
         self.origin + self.u * q.x + self.v * q.y
     }
 }
+
+/// Newell normal of a closed polygon: its direction is the polygon's normal (right-hand rule), its
+/// length twice the area for a planar polygon; robust for non-planar and non-convex polygons.
+pub fn newell_normal(r: &[DVec3]) -> DVec3 {
+    let mut n = DVec3::ZERO;
+    for i in 0..r.len() {
+        let (a, b) = (r[i], r[(i + 1) % r.len()]);
+        n += DVec3::new(
+            (a.y - b.y) * (a.z + b.z),
+            (a.z - b.z) * (a.x + b.x),
+            (a.x - b.x) * (a.y + b.y),
+        );
+    }
+    n
+}

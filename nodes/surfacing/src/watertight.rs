@@ -75,7 +75,6 @@ pub struct Boundaries {
     seg_line: Vec<SegOnLine>,
     /// Side vertex chains per region (vertices identified by position).
     chains: Vec<[Vec<u32>; 4]>,
-    positions: Vec<DVec3>,
 }
 
 /// A segment's place on its line: line index, vertex index range `[k0, k1]` on the line (`k0 < k1`), the line's
@@ -360,15 +359,14 @@ impl Boundaries {
             curves,
             seg_line,
             chains,
-            positions: topo.positions.clone(),
         }
     }
 
     /// The four side curves of region `r` (index `ri`), each on `[0, 1]`.
-    fn sides(&self, ri: usize) -> Option<[NurbsCurve; 4]> {
+    fn sides(&self, ri: usize, positions: &[DVec3]) -> Option<[NurbsCurve; 4]> {
         let u = &self.uses[ri];
         let ch = &self.chains[ri];
-        let c = |s: usize| side_curve(&u[s], &ch[s], &self.curves, &self.seg_line, &self.positions);
+        let c = |s: usize| side_curve(&u[s], &ch[s], &self.curves, &self.seg_line, positions);
         Some([c(0)?, c(1)?, c(2)?, c(3)?])
     }
 }
@@ -568,7 +566,7 @@ pub fn fit_region(
     bounds: &Boundaries,
     tol: f64,
 ) -> Option<FittedRegion> {
-    let [mut bottom, mut top, mut left, mut right] = bounds.sides(ri)?;
+    let [mut bottom, mut top, mut left, mut right] = bounds.sides(ri, &topo.positions)?;
     let (cu, cv) = (r.w as usize + 1, r.h as usize + 1);
     let su: Vec<f64> = (0..cu).map(|a| a as f64 / r.w as f64).collect();
     let sv: Vec<f64> = (0..cv).map(|b| b as f64 / r.h as f64).collect();

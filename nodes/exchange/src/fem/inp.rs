@@ -5,6 +5,7 @@ use super::{
     ShellOrder, Step, TetElements,
 };
 use glam::DVec3;
+use montedoro_geom::plane::newell_normal;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;
@@ -742,21 +743,6 @@ impl std::fmt::Display for Real {
 }
 
 /// Writes node numbers 16 to a line, each line ending in a comma.
-/// Newell normal of a polygon (length twice its area for planar polygons).
-fn newell(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
-    let pts: Vec<DVec3> = points.collect();
-    let mut n = DVec3::ZERO;
-    for i in 0..pts.len() {
-        let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
-        n += DVec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
-    }
-    n
-}
-
 fn write_id_list(w: &mut impl Write, ids: impl Iterator<Item = u32>) -> std::io::Result<()> {
     let mut k = 0;
     for id in ids {
@@ -861,7 +847,9 @@ fn emit(w: &mut impl Write, model: &FemModel, pr: &Prepared) -> std::io::Result<
                 for face in fp.mesh.faces.iter() {
                     for e in shell_elements(face, quadratic) {
                         let c = e.corners();
-                        let n = newell(c.iter().map(|&v| fp.mesh.positions[v as usize]));
+                        let corners: Vec<DVec3> =
+                            c.iter().map(|&v| fp.mesh.positions[v as usize]).collect();
+                        let n = newell_normal(&corners);
                         if n.length() > 0.0 {
                             let n = n.normalize();
                             let mids: Vec<u32> = if is_quadratic_shell(e.ty) {

@@ -299,8 +299,9 @@ fn read_all(path: &Path) -> Result<Vec<u8>, IoError> {
         const PARALLEL_FROM: u64 = 64 << 20;
         const SLICE: usize = 16 << 20;
         let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
-        let len = file.metadata().map_err(|e| IoError::io(path, e))?.len();
-        if len >= PARALLEL_FROM && file.metadata().is_ok_and(|m| m.is_file()) {
+        let meta = file.metadata().map_err(|e| IoError::io(path, e))?;
+        let len = meta.len();
+        if len >= PARALLEL_FROM && meta.is_file() {
             let n = usize::try_from(len).map_err(|_| {
                 IoError::io(
                     path,

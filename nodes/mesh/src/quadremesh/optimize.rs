@@ -8,19 +8,12 @@
 use glam::DVec3;
 use std::collections::{HashMap, HashSet};
 
+use super::newell;
 use super::work::{CORNER, key};
 
 /// Smallest accepted sine of a corner (negative: slightly reflex corners are allowed, the
 /// final relaxation straightens them).
 const CONCAVITY: f64 = 0.02;
-
-fn newell(pos: &[DVec3], f: &[u32]) -> DVec3 {
-    let mut n = DVec3::ZERO;
-    for i in 0..f.len() {
-        n += pos[f[i] as usize].cross(pos[f[(i + 1) % f.len()] as usize]);
-    }
-    n
-}
 
 /// Convex polygon whose normal agrees with `reference`.
 fn convex_like(pos: &[DVec3], f: &[u32], reference: DVec3) -> bool {
