@@ -3,7 +3,8 @@
 `graphs/church.ron` and `graphs/statue.ron` run through the `montedoro` binary (the statue at a
 reduced density to keep the test short); then IfcOpenShell validates both IFC files with
 `--rules` and meshes every product, materials and properties read back, and Open CASCADE and gmsh
-read the statue's STEP: a valid closed B-spline solid with a positive volume close to the mesh's.
+read the statue's STEP: a valid closed B-spline solid with a positive volume close to the mesh's, whose
+faces gmsh meshes and whose volume gmsh fills with tetrahedra.
 """
 
 import json
@@ -194,6 +195,22 @@ def test_statue_step_reads_back_in_open_cascade_and_gmsh(statue):
         mesh_every_face(gmsh, 0.08)
     finally:
         gmsh.finalize()
+
+
+def test_statue_step_fills_with_tetrahedra_in_gmsh(statue, tmp_path):
+    """The solid route on the statue graph's own STEP: gmsh tetrahedralises the closed merged-patch solid, and the
+    tetrahedra fill the B-rep's volume (faceting a curved surface at 5 cm loses well under 1 %)."""
+    pytest.importorskip("gmsh")
+    d, _ = statue
+    msh = tmp_path / "statue.msh"
+    res = subprocess.run([PY, str(ROOT / "tests/interop/gmsh_tet_from_step.py"), str(d / "out" / "statue.step"),
+                          str(msh), "0.05"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout + res.stderr
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    assert info["volumes"] == 1
+    assert info["tets"] > 10000
+    assert abs(info["tet_volume"] / info["volume"] - 1) < 0.01, info
+    assert msh.stat().st_size > 0
 
 
 def mesh_every_face(gmsh, size):

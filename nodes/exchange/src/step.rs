@@ -164,7 +164,15 @@ struct Ctx<W: Write> {
 
 impl<W: Write> Ctx<W> {
     fn point(&mut self, p: DVec3) -> Result<Ref, P21Error> {
-        let key = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        // Points that would be written the same are one entity: neighbouring surfaces' shared
+        // boundary rows often differ only in the last bits, far below the written resolution.
+        let key = match self.decimals {
+            Some(d) => {
+                let scale = 10f64.powi(d as i32);
+                [p.x, p.y, p.z].map(|v| ((v * scale).round() as i64) as u64)
+            }
+            None => [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()],
+        };
         if let Some(&r) = self.points.get(&key) {
             return Ok(r);
         }

@@ -409,6 +409,45 @@ fn split_all(pos: &[DVec3], polys: &[Vec<u32>], class: &[u8], feat: &HashSet<(u3
     }
 }
 
+/// Renumbers the vertices the polygons use (in index order) and drops the rest: corners merged
+/// away by the valence optimisation.
+fn drop_unreferenced(
+    pos: &[DVec3],
+    class: &[u8],
+    feat: &HashSet<(u32, u32)>,
+    polys: &mut [Vec<u32>],
+) -> (Vec<DVec3>, Vec<u8>, HashSet<(u32, u32)>) {
+    let mut new_id = vec![u32::MAX; pos.len()];
+    for f in polys.iter() {
+        for &v in f {
+            new_id[v as usize] = 0;
+        }
+    }
+    for (next, id) in new_id.iter_mut().filter(|id| **id == 0).enumerate() {
+        *id = next as u32;
+    }
+    for f in polys.iter_mut() {
+        for v in f.iter_mut() {
+            *v = new_id[*v as usize];
+        }
+    }
+    let keep = |v: usize| new_id[v] != u32::MAX;
+    let out_pos = (0..pos.len())
+        .filter(|&v| keep(v))
+        .map(|v| pos[v])
+        .collect();
+    let out_class = (0..pos.len())
+        .filter(|&v| keep(v))
+        .map(|v| class[v])
+        .collect();
+    let out_feat = feat
+        .iter()
+        .filter(|&&(a, b)| keep(a as usize) && keep(b as usize))
+        .map(|&(a, b)| key(new_id[a as usize], new_id[b as usize]))
+        .collect();
+    (out_pos, out_class, out_feat)
+}
+
 fn newell(pos: &[DVec3], f: &[u32]) -> DVec3 {
     let mut n = DVec3::ZERO;
     for i in 0..f.len() {
@@ -669,7 +708,7 @@ pub fn quad_remesh(
     }
     let target = opts.target_faces as f64;
     // Working triangles per output face: pure quad ≈ 2N + unpaired; dominant ≈ N/2 + unpaired/2.
-    let per_face = if opts.pure_quad { 1.0 / 2.05 } else { 1.9 };
+    let per_face = if opts.pure_quad { 1.0 / 2.05 } else { 1.98 };
     let n_work = (target * per_face).max(4.0);
     // Square lattice: two triangles per square of side L; equilateral: √3/4 L² per triangle.
     let base = if opts.lattice_remesh {
@@ -757,7 +796,8 @@ pub fn quad_remesh(
             .map(|q| q.to_vec())
             .chain(paired.tris.iter().map(|t| t.to_vec()))
             .collect();
-        optimize::improve_valence(&c.pos, &mut polys, &c.feat, &c.class, opts.valence_passes);
+        let mut pos = c.pos.clone();
+        optimize::improve_valence(&mut pos, &mut polys, &c.feat, &c.class, opts.valence_passes);
         polys.retain(|f| !f.is_empty());
         let q = polys.iter().filter(|f| f.len() == 4).count();
         let t = polys.len() - q;
@@ -766,7 +806,7 @@ pub fn quad_remesh(
         times.extract += t3.elapsed().as_secs_f64();
         let off = predicted / target;
         if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.6 || rounds >= 4 {
-            break (c, polys);
+            break (c, pos, polys);
         }
         let ratio = off.sqrt().clamp(0.5, 2.0);
         for s in work.size.iter_mut() {
@@ -776,20 +816,21 @@ pub fn quad_remesh(
             *s *= ratio;
         }
     };
-    let (c, polys) = result;
+    let (c, pos, mut polys) = result;
     let t3 = Instant::now();
+    let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
     let mut poly = if opts.pure_quad {
-        split_all(&c.pos, &polys, &c.class, &c.feat)
+        split_all(&pos, &polys, &class, &feat)
     } else {
         let mut faces = Faces::with_capacity(polys.len(), 4);
         for f in &polys {
             faces.push(f);
         }
         Poly {
-            pos: c.pos.clone(),
+            pos,
             faces,
-            class: c.class.clone(),
-            feat: c.feat.clone(),
+            class,
+            feat,
         }
     };
     times.extract += t3.elapsed().as_secs_f64();

@@ -1,19 +1,37 @@
-//! Valence optimisation of the quad-dominant mesh by local, topology-preserving edge
-//! rotations (Tarini et al. 2010, "Practical quad mesh simplification", §4): the two quads
-//! beside an edge form a hexagon, which is re-split along whichever of its three diagonals
-//! brings the valences of the four affected vertices closest to 4 (3 on a boundary). Two
-//! adjacent left-over triangles that form a convex quad are merged. Feature edges are never
-//! touched, so creases and boundaries stay; the winding of every new face follows the old.
+//! Valence optimisation of the quad-dominant mesh by local operations in the spirit of Tarini et
+//! al. 2010, "Practical quad mesh simplification" (§4):
+//! - **edge rotation**: the two quads beside an edge form a hexagon, which is re-split along
+//!   whichever of its three diagonals brings the valences of the four affected vertices closest
+//!   to 4 (3 on a boundary);
+//! - **diagonal collapse**: a quad whose opposite corners are both under-connected (a 3–x–3–x
+//!   quad, typical of the pairing's 3–5 clusters) is removed by merging those two corners
+//!   along its short diagonal, when that lowers the valence energy;
+//! - two adjacent left-over triangles that form a convex quad are merged.
+//!
+//! Every operation is taken only when it strictly lowers `Σ (valence − ideal)²` and leaves every
+//! touched face convex with its normal kept, so the passes terminate. Feature and boundary
+//! vertices never merge and feature edges never rotate, so creases and boundaries stay; the
+//! winding of every new face follows the old. Collapsed faces are left empty and their removed
+//! corner unreferenced: the caller drops both.
 
 use glam::DVec3;
 use std::collections::{HashMap, HashSet};
 
 use super::newell;
-use super::work::{CORNER, key};
+use super::work::{CORNER, SMOOTH, key};
 
 /// Smallest accepted sine of a corner (negative: slightly reflex corners are allowed, the
 /// final relaxation straightens them).
 const CONCAVITY: f64 = 0.02;
+
+/// Longest diagonal, relative to the quad's mean side, that a diagonal collapse merges (a square's
+/// is √2, the short one of a 120° rhombus 1).
+const SHORT_DIAGONAL: f64 = 1.2;
+
+/// Smallest cosine between a face normal around a merged corner and their mean (35°): collapses
+/// stay where the surface is flat at the scale of the quads. On a thin rod, a ring of few quads
+/// that loses one can fold flat onto one side in the final relaxation.
+const FLAT_FAN: f64 = 0.82;
 
 /// Convex polygon whose normal agrees with `reference`.
 fn convex_like(pos: &[DVec3], f: &[u32], reference: DVec3) -> bool {
@@ -31,48 +49,384 @@ fn convex_like(pos: &[DVec3], f: &[u32], reference: DVec3) -> bool {
     })
 }
 
-/// Improves valences in place; returns the number of changes.
+/// True when the faces around interior vertex `v` wind once around it without overlapping:
+/// in the plane normal to their mean normal, every corner at `v` turns the same way and the
+/// corners add up to one full turn. Convex faces alone can still fold over each other around a
+/// merged corner.
+fn fan_is_simple<'f>(pos: &[DVec3], v: u32, fan: impl Iterator<Item = &'f [u32]> + Clone) -> bool {
+    let n: DVec3 = fan.clone().map(|f| newell(pos, f)).sum();
+    let Some(n) = n.try_normalize() else {
+        return false;
+    };
+    let p = pos[v as usize];
+    let flat = |w: u32| {
+        let d = pos[w as usize] - p;
+        d - n * d.dot(n)
+    };
+    let mut total = 0.0;
+    for f in fan {
+        let k = f.len();
+        let Some(i) = f.iter().position(|&x| x == v) else {
+            return false;
+        };
+        let (next, prev) = (flat(f[(i + 1) % k]), flat(f[(i + k - 1) % k]));
+        let turn = next.cross(prev).dot(n).atan2(next.dot(prev));
+        if turn <= 0.0 {
+            return false;
+        }
+        total += turn;
+    }
+    (total - std::f64::consts::TAU).abs() < 1e-6
+}
+
+/// `f` rotated to start at `start`.
+fn rotated(f: &[u32], start: u32) -> Vec<u32> {
+    let k = f.iter().position(|&x| x == start).unwrap_or(0);
+    (0..f.len()).map(|i| f[(k + i) % f.len()]).collect()
+}
+
+struct Optimizer<'a> {
+    pos: &'a mut [DVec3],
+    faces: &'a mut [Vec<u32>],
+    feat: &'a HashSet<(u32, u32)>,
+    class: &'a [u8],
+    /// Directed edge → face.
+    half: HashMap<(u32, u32), u32>,
+    /// Faces around each vertex.
+    around: Vec<Vec<u32>>,
+    valence: Vec<i64>,
+    boundary: Vec<bool>,
+}
+
+impl<'a> Optimizer<'a> {
+    fn new(
+        pos: &'a mut [DVec3],
+        faces: &'a mut [Vec<u32>],
+        feat: &'a HashSet<(u32, u32)>,
+        class: &'a [u8],
+    ) -> Self {
+        let n = pos.len();
+        let mut half: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 4);
+        let mut around = vec![Vec::new(); n];
+        for (fi, f) in faces.iter().enumerate() {
+            for i in 0..f.len() {
+                half.insert((f[i], f[(i + 1) % f.len()]), fi as u32);
+                around[f[i] as usize].push(fi as u32);
+            }
+        }
+        let mut valence = vec![0i64; n];
+        let mut boundary = vec![false; n];
+        for &(a, b) in half.keys() {
+            let twin = half.contains_key(&(b, a));
+            if a < b || !twin {
+                valence[a as usize] += 1;
+                valence[b as usize] += 1;
+            }
+            if !twin {
+                boundary[a as usize] = true;
+                boundary[b as usize] = true;
+            }
+        }
+        Self {
+            pos,
+            faces,
+            feat,
+            class,
+            half,
+            around,
+            valence,
+            boundary,
+        }
+    }
+
+    fn ideal(&self, v: u32) -> i64 {
+        if self.class[v as usize] == CORNER {
+            2
+        } else if self.boundary[v as usize] {
+            3
+        } else {
+            4
+        }
+    }
+
+    /// Energy of vertex `v` at valence `val`.
+    fn energy(&self, v: u32, val: i64) -> i64 {
+        (val - self.ideal(v)).pow(2)
+    }
+
+    fn unlink(&mut self, fi: u32) {
+        let f = std::mem::take(&mut self.faces[fi as usize]);
+        for i in 0..f.len() {
+            self.half.remove(&(f[i], f[(i + 1) % f.len()]));
+            self.around[f[i] as usize].retain(|&g| g != fi);
+        }
+    }
+
+    fn link(&mut self, fi: u32, f: Vec<u32>) {
+        for i in 0..f.len() {
+            self.half.insert((f[i], f[(i + 1) % f.len()]), fi);
+            self.around[f[i] as usize].push(fi);
+        }
+        self.faces[fi as usize] = f;
+    }
+
+    /// Vertices joined to `v` by an edge.
+    fn edge_neighbours(&self, v: u32) -> Vec<u32> {
+        let mut out = Vec::with_capacity(8);
+        for &g in &self.around[v as usize] {
+            let f = &self.faces[g as usize];
+            let k = f.iter().position(|&x| x == v).unwrap_or(0);
+            out.push(f[(k + 1) % f.len()]);
+            out.push(f[(k + f.len() - 1) % f.len()]);
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Rotates (or, for two triangles, dissolves) the edge `a`–`b` when that lowers the energy.
+    fn rotate(&mut self, a: u32, b: u32) -> bool {
+        if self.feat.contains(&key(a, b)) {
+            return false;
+        }
+        let (Some(&f1), Some(&f2)) = (self.half.get(&(a, b)), self.half.get(&(b, a))) else {
+            return false;
+        };
+        if f1 == f2 {
+            return false;
+        }
+        let (l1, l2) = (self.faces[f1 as usize].len(), self.faces[f2 as usize].len());
+        // Polygon around both faces: b … a (from f1) then a … b (from f2), endpoints once.
+        let r1 = rotated(&self.faces[f1 as usize], b);
+        let r2 = rotated(&self.faces[f2 as usize], a);
+        let mut poly: Vec<u32> = r1;
+        poly.extend_from_slice(&r2[1..r2.len() - 1]);
+        let mut sorted = poly.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        if sorted.len() != poly.len() {
+            return false;
+        }
+        let reference =
+            newell(self.pos, &self.faces[f1 as usize]) + newell(self.pos, &self.faces[f2 as usize]);
+        let new_faces: Option<(Vec<u32>, Vec<u32>, u32, u32)> = match (l1, l2) {
+            (4, 4) => {
+                // Hexagon poly = [b, p, q, a, r, s]; diagonal 0–3 is the current edge.
+                let base: i64 = poly
+                    .iter()
+                    .map(|&v| self.energy(v, self.valence[v as usize]))
+                    .sum();
+                let mut best: Option<(i64, usize)> = None;
+                for i in [1usize, 2] {
+                    let (u, w) = (poly[i], poly[i + 3]);
+                    if self.half.contains_key(&(u, w)) || self.half.contains_key(&(w, u)) {
+                        continue;
+                    }
+                    let dv = |v: u32| -> i64 {
+                        if v == a || v == b {
+                            -1
+                        } else if v == u || v == w {
+                            1
+                        } else {
+                            0
+                        }
+                    };
+                    if poly.iter().any(|&v| {
+                        self.valence[v as usize] + dv(v) < 3 && !self.boundary[v as usize]
+                    }) {
+                        continue;
+                    }
+                    let s: i64 = poly
+                        .iter()
+                        .map(|&v| self.energy(v, self.valence[v as usize] + dv(v)))
+                        .sum();
+                    if s < base && best.is_none_or(|(bs, _)| s < bs) {
+                        best = Some((s, i));
+                    }
+                }
+                best.and_then(|(_, i)| {
+                    let q1: Vec<u32> = (0..4).map(|k| poly[(i + k) % 6]).collect();
+                    let q2: Vec<u32> = (0..4).map(|k| poly[(i + 3 + k) % 6]).collect();
+                    (convex_like(self.pos, &q1, reference) && convex_like(self.pos, &q2, reference))
+                        .then(|| (q1, q2, poly[i], poly[i + 3]))
+                })
+            }
+            (3, 3) => {
+                // Merge two triangles into one quad when it is convex.
+                let q = poly.clone();
+                convex_like(self.pos, &q, reference).then(|| (q, Vec::new(), u32::MAX, u32::MAX))
+            }
+            _ => None,
+        };
+        let Some((q1, q2, u, w)) = new_faces else {
+            return false;
+        };
+        self.unlink(f1);
+        self.unlink(f2);
+        self.valence[a as usize] -= 1;
+        self.valence[b as usize] -= 1;
+        if u != u32::MAX {
+            self.valence[u as usize] += 1;
+            self.valence[w as usize] += 1;
+        }
+        self.link(f1, q1);
+        self.link(f2, q2);
+        true
+    }
+
+    /// Removes quad `fi` by merging two opposite corners when that lowers the energy.
+    fn collapse(&mut self, fi: u32) -> bool {
+        let f = self.faces[fi as usize].clone();
+        if f.len() != 4 || f.iter().any(|&v| self.boundary[v as usize]) {
+            return false;
+        }
+        for k in 0..2 {
+            let (a, b, c, d) = (f[k], f[k + 1], f[(k + 2) % 4], f[(k + 3) % 4]);
+            if self.class[a as usize] != SMOOTH || self.class[c as usize] != SMOOTH {
+                continue;
+            }
+            let val = |v: u32| self.valence[v as usize];
+            if val(b) < 4 || val(d) < 4 {
+                continue;
+            }
+            let old = self.energy(a, val(a))
+                + self.energy(c, val(c))
+                + self.energy(b, val(b))
+                + self.energy(d, val(d));
+            let new = self.energy(a, val(a) + val(c) - 2)
+                + self.energy(b, val(b) - 1)
+                + self.energy(d, val(d) - 1);
+            if new >= old {
+                continue;
+            }
+            // Only a short diagonal: a 3–x–3–x quad is a rhombus with its short diagonal about
+            // as long as a side; merging a long diagonal would stretch the mesh (on a thin rod it
+            // swallows whole rings).
+            let side = |x: u32, y: u32| self.pos[x as usize].distance(self.pos[y as usize]);
+            let mean_side = 0.25 * (side(a, b) + side(b, c) + side(c, d) + side(d, a));
+            if side(a, c) > SHORT_DIAGONAL * mean_side {
+                continue;
+            }
+            // Link condition: the corners share only this face and only the edges to b and d,
+            // or the merge would repeat a vertex in a face or double an edge.
+            let shared_faces = self.around[a as usize]
+                .iter()
+                .filter(|g| self.around[c as usize].contains(g))
+                .count();
+            if shared_faces != 1 {
+                continue;
+            }
+            let na = self.edge_neighbours(a);
+            let common: Vec<u32> = self
+                .edge_neighbours(c)
+                .into_iter()
+                .filter(|v| na.binary_search(v).is_ok())
+                .collect();
+            if common.len() != 2 || !common.contains(&b) || !common.contains(&d) {
+                continue;
+            }
+            // Geometry: every face around the merged corner stays convex with its normal kept.
+            let fan: Vec<u32> = self.around[a as usize]
+                .iter()
+                .chain(&self.around[c as usize])
+                .copied()
+                .filter(|&g| g != fi)
+                .collect();
+            let references: Vec<DVec3> = fan
+                .iter()
+                .map(|&g| newell(self.pos, &self.faces[g as usize]))
+                .collect();
+            // The merged corner goes to one of the two corners, which lie on the surface (a
+            // midpoint, even of a short diagonal, can project onto the far side of a thin part).
+            let (pa, pc) = (self.pos[a as usize], self.pos[c as usize]);
+            let merged_faces: Vec<Vec<u32>> = fan
+                .iter()
+                .map(|&g| {
+                    self.faces[g as usize]
+                        .iter()
+                        .map(|&v| if v == c { a } else { v })
+                        .collect()
+                })
+                .collect();
+            let fan_of = |v: u32| {
+                let faces = &merged_faces;
+                fan.iter()
+                    .zip(faces)
+                    .filter(move |(_, f)| f.contains(&v))
+                    .map(|(_, f)| f.as_slice())
+                    .chain(
+                        self.around[v as usize]
+                            .iter()
+                            .filter(|&&g| g != fi && !fan.contains(&g))
+                            .map(|&g| self.faces[g as usize].as_slice()),
+                    )
+            };
+            let fits = |pos: &[DVec3]| {
+                let normals: Vec<DVec3> = merged_faces
+                    .iter()
+                    .map(|f| newell(pos, f).normalize_or_zero())
+                    .collect();
+                let mean = normals.iter().sum::<DVec3>().normalize_or_zero();
+                normals.iter().all(|n| n.dot(mean) >= FLAT_FAN)
+                    && merged_faces
+                        .iter()
+                        .zip(&references)
+                        .all(|(f, &r)| convex_like(pos, f, r))
+                    && [a, b, d].iter().all(|&v| fan_is_simple(pos, v, fan_of(v)))
+            };
+            let mut ok = false;
+            for p in [pa, pc] {
+                self.pos[a as usize] = p;
+                if fits(self.pos) {
+                    ok = true;
+                    break;
+                }
+            }
+            if !ok {
+                self.pos[a as usize] = pa;
+                continue;
+            }
+            let merged_valence = val(a) + val(c) - 2;
+            self.unlink(fi);
+            for g in self.around[c as usize].clone() {
+                let merged: Vec<u32> = self.faces[g as usize]
+                    .iter()
+                    .map(|&v| if v == c { a } else { v })
+                    .collect();
+                self.unlink(g);
+                self.link(g, merged);
+            }
+            self.valence[a as usize] = merged_valence;
+            self.valence[c as usize] = 0;
+            self.valence[b as usize] -= 1;
+            self.valence[d as usize] -= 1;
+            return true;
+        }
+        false
+    }
+}
+
+/// Improves valences in place (a merged corner may take its partner's position); returns the
+/// number of changes. Faces emptied by a collapse or merge stay in `faces` as empty polygons.
 pub(crate) fn improve_valence(
-    pos: &[DVec3],
+    pos: &mut [DVec3],
     faces: &mut [Vec<u32>],
     feat: &HashSet<(u32, u32)>,
     class: &[u8],
     passes: usize,
 ) -> usize {
-    let n = pos.len();
-    let mut half: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 4);
-    for (fi, f) in faces.iter().enumerate() {
-        for i in 0..f.len() {
-            half.insert((f[i], f[(i + 1) % f.len()]), fi as u32);
-        }
-    }
-    let mut valence = vec![0i64; n];
-    let mut boundary = vec![false; n];
-    for &(a, b) in half.keys() {
-        if a < b || !half.contains_key(&(b, a)) {
-            valence[a as usize] += 1;
-            valence[b as usize] += 1;
-        }
-        if !half.contains_key(&(b, a)) {
-            boundary[a as usize] = true;
-            boundary[b as usize] = true;
-        }
-    }
-    let ideal = |v: u32| -> i64 {
-        if class[v as usize] == CORNER {
-            2
-        } else if boundary[v as usize] {
-            3
-        } else {
-            4
-        }
-    };
+    let mut opt = Optimizer::new(pos, faces, feat, class);
     let mut changes = 0;
     for _ in 0..passes {
         let mut pass_changes = 0;
+        for fi in 0..opt.faces.len() as u32 {
+            if opt.collapse(fi) {
+                pass_changes += 1;
+            }
+        }
         // Edges in a deterministic order: face by face.
         let mut edges: Vec<(u32, u32)> = Vec::new();
-        for f in faces.iter() {
+        for f in opt.faces.iter() {
             for i in 0..f.len() {
                 let (a, b) = (f[i], f[(i + 1) % f.len()]);
                 if a < b {
@@ -81,109 +435,9 @@ pub(crate) fn improve_valence(
             }
         }
         for (a, b) in edges {
-            if feat.contains(&key(a, b)) {
-                continue;
+            if opt.rotate(a, b) {
+                pass_changes += 1;
             }
-            let (Some(&f1), Some(&f2)) = (half.get(&(a, b)), half.get(&(b, a))) else {
-                continue;
-            };
-            if f1 == f2 {
-                continue;
-            }
-            let (l1, l2) = (faces[f1 as usize].len(), faces[f2 as usize].len());
-            // Walk f1 from b (after a → b) and f2 from a (after b → a).
-            let rot = |f: &[u32], start: u32| -> Vec<u32> {
-                let k = f.iter().position(|&x| x == start).unwrap_or(0);
-                (0..f.len()).map(|i| f[(k + i) % f.len()]).collect()
-            };
-            let r1 = rot(&faces[f1 as usize], b); // b, …, a
-            let r2 = rot(&faces[f2 as usize], a); // a, …, b
-            // Polygon around both faces: b … a (from f1) then a … b (from f2), endpoints once.
-            let mut poly: Vec<u32> = r1.clone();
-            poly.extend_from_slice(&r2[1..r2.len() - 1]);
-            let mut sorted = poly.clone();
-            sorted.sort_unstable();
-            sorted.dedup();
-            if sorted.len() != poly.len() {
-                continue;
-            }
-            let reference = newell(pos, &faces[f1 as usize]) + newell(pos, &faces[f2 as usize]);
-            let old_score = |vs: &[u32]| {
-                vs.iter()
-                    .map(|&v| (valence[v as usize] - ideal(v)).pow(2))
-                    .sum::<i64>()
-            };
-            let new_faces: Option<(Vec<u32>, Vec<u32>, u32, u32)> = match (l1, l2) {
-                (4, 4) => {
-                    // Hexagon poly = [b, p, q, a, r, s]; diagonal 0–3 is the current edge.
-                    let mut best: Option<(i64, usize)> = None;
-                    let base = old_score(&poly);
-                    for i in [1usize, 2] {
-                        let (u, w) = (poly[i], poly[i + 3]);
-                        if half.contains_key(&(u, w)) || half.contains_key(&(w, u)) {
-                            continue;
-                        }
-                        let dv = |v: u32| -> i64 {
-                            if v == a || v == b {
-                                -1
-                            } else if v == u || v == w {
-                                1
-                            } else {
-                                0
-                            }
-                        };
-                        if poly
-                            .iter()
-                            .any(|&v| valence[v as usize] + dv(v) < 3 && !boundary[v as usize])
-                        {
-                            continue;
-                        }
-                        let s: i64 = poly
-                            .iter()
-                            .map(|&v| (valence[v as usize] + dv(v) - ideal(v)).pow(2))
-                            .sum();
-                        if s < base && best.is_none_or(|(bs, _)| s < bs) {
-                            best = Some((s, i));
-                        }
-                    }
-                    best.and_then(|(_, i)| {
-                        let q1: Vec<u32> = (0..4).map(|k| poly[(i + k) % 6]).collect();
-                        let q2: Vec<u32> = (0..4).map(|k| poly[(i + 3 + k) % 6]).collect();
-                        (convex_like(pos, &q1, reference) && convex_like(pos, &q2, reference))
-                            .then(|| (q1, q2, poly[i], poly[i + 3]))
-                    })
-                }
-                (3, 3) => {
-                    // Merge two triangles into one quad when it is convex.
-                    let q = poly.clone();
-                    convex_like(pos, &q, reference).then(|| (q, Vec::new(), u32::MAX, u32::MAX))
-                }
-                _ => None,
-            };
-            let Some((q1, q2, u, w)) = new_faces else {
-                continue;
-            };
-            for &fi in &[f1, f2] {
-                let f = &faces[fi as usize];
-                for i in 0..f.len() {
-                    half.remove(&(f[i], f[(i + 1) % f.len()]));
-                }
-            }
-            valence[a as usize] -= 1;
-            valence[b as usize] -= 1;
-            if u != u32::MAX {
-                valence[u as usize] += 1;
-                valence[w as usize] += 1;
-            }
-            faces[f1 as usize] = q1;
-            faces[f2 as usize] = q2;
-            for &fi in &[f1, f2] {
-                let f = &faces[fi as usize];
-                for i in 0..f.len() {
-                    half.insert((f[i], f[(i + 1) % f.len()]), fi);
-                }
-            }
-            pass_changes += 1;
         }
         changes += pass_changes;
         if pass_changes == 0 {
