@@ -646,6 +646,45 @@ mod tests {
     }
 
     #[test]
+    fn points_written_the_same_are_one_entity() {
+        // Shared corners and boundary rows that differ in the last bits (as neighbouring fitted
+        // patches' do) are still written once.
+        let exact = shapes::box_patches(DVec3::ZERO, DVec3::new(2.0, 1.0, 0.5), 3);
+        let nudged: Vec<NurbsSurface> = exact
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let eps = 1e-15 * i as f64;
+                let pts = f
+                    .control_points()
+                    .iter()
+                    .map(|&p| p + DVec3::splat(eps))
+                    .collect();
+                NurbsSurface::new(
+                    f.degree_u(),
+                    f.degree_v(),
+                    f.knots_u().to_vec(),
+                    f.knots_v().to_vec(),
+                    pts,
+                    f.count_u(),
+                    f.count_v(),
+                    None,
+                )
+                .unwrap_or_else(|e| panic!("{e}"))
+            })
+            .collect();
+        let points = |surfaces: Vec<NurbsSurface>| {
+            let obj = StepObject {
+                name: "box".into(),
+                surfaces,
+                shell: ShellKind::Closed,
+            };
+            count(&write(&[obj]).0, "=CARTESIAN_POINT(")
+        };
+        assert_eq!(points(nudged), points(exact));
+    }
+
+    #[test]
     fn rational_cylinder_uses_complex_instances() {
         let obj = StepObject {
             name: "column".into(),

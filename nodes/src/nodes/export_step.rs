@@ -10,7 +10,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ExportSTEP", 3)
+        NodeSpec::new("ExportSTEP", 4)
             .name("Export STEP")
             .category("Output")
             .doc("Writes a STEP AP214 (AUTOMOTIVE_DESIGN) file in metres: one product per element, B_SPLINE_SURFACE_WITH_KNOTS in ADVANCED_FACEs, welded edges; a closed shell as MANIFOLD_SOLID_BREP, an open one as SHELL_BASED_SURFACE_MODEL. For FEM pre-processors (gmsh, Abaqus/CAE, Midas).")

@@ -446,3 +446,73 @@ pub(crate) fn improve_valence(
     }
     changes
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 4 x 4 grid of unit quads whose centre vertex is split along x into two corners joined
+    /// by a thin rhombus: two valence-3 and two valence-5 vertices around one quad.
+    fn split_grid() -> (Vec<DVec3>, Vec<Vec<u32>>) {
+        let id = |i: u32, j: u32| i * 5 + j;
+        let mut pos: Vec<DVec3> = (0..5)
+            .flat_map(|i| (0..5).map(move |j| DVec3::new(i as f64, j as f64, 0.0)))
+            .collect();
+        let v = id(2, 2);
+        let c = pos.len() as u32;
+        pos.push(DVec3::new(2.3, 2.0, 0.0));
+        pos[v as usize] = DVec3::new(1.7, 2.0, 0.0);
+        let mut faces = Vec::new();
+        for i in 0..4 {
+            for j in 0..4 {
+                let mut f = vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+                // Quads east of the centre take the new corner.
+                if i == 2 {
+                    for x in f.iter_mut().filter(|x| **x == v) {
+                        *x = c;
+                    }
+                }
+                faces.push(f);
+            }
+        }
+        faces.push(vec![id(2, 3), v, id(2, 1), c]);
+        (pos, faces)
+    }
+
+    #[test]
+    fn a_split_vertex_is_collapsed_back_to_a_regular_grid() {
+        let (mut pos, mut faces) = split_grid();
+        let class = vec![SMOOTH; pos.len()];
+        let changes = improve_valence(&mut pos, &mut faces, &HashSet::new(), &class, 4);
+        assert_eq!(changes, 1);
+        let live: Vec<&Vec<u32>> = faces.iter().filter(|f| !f.is_empty()).collect();
+        assert_eq!(live.len(), 16);
+        let no_features = HashSet::new();
+        let opt = Optimizer::new(&mut pos, &mut faces, &no_features, &class);
+        for v in 0..25 {
+            if !opt.boundary[v] {
+                assert_eq!(opt.valence[v], 4, "vertex {v}");
+            }
+        }
+        assert_eq!(opt.valence[25], 0, "the merged corner is unreferenced");
+        let up = DVec3::Z;
+        assert!(
+            opt.faces
+                .iter()
+                .filter(|f| !f.is_empty())
+                .all(|f| convex_like(opt.pos, f, up))
+        );
+    }
+
+    #[test]
+    fn a_long_diagonal_is_not_collapsed() {
+        // The same split, wide open: the rhombus's x diagonal is longer than its sides.
+        let (mut pos, mut faces) = split_grid();
+        pos[12] = DVec3::new(1.2, 2.0, 0.0);
+        pos[25] = DVec3::new(2.8, 2.0, 0.0);
+        let class = vec![SMOOTH; pos.len()];
+        let before = faces.clone();
+        improve_valence(&mut pos, &mut faces, &HashSet::new(), &class, 4);
+        assert_eq!(faces.iter().filter(|f| !f.is_empty()).count(), before.len());
+    }
+}
