@@ -128,6 +128,9 @@ pub struct DecimateReport {
     pub max_error: f64,
     /// Peak bytes of the working arrays (positions, faces, adjacency, quadrics, heap).
     pub working_bytes: usize,
+    /// The quality floor was dropped to reach the target (the last collapses could only create
+    /// triangles worse than [`DecimateOptions::min_quality`]).
+    pub quality_relaxed: bool,
 }
 
 /// Why [`decimate`] refused.

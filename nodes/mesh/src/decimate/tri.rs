@@ -734,10 +734,12 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
         frozen_vertices,
         max_error: 0.0,
         working_bytes: 0,
+        quality_relaxed: false,
     };
     let mut alive_faces = nf;
     let mut peak_heap = 0usize;
     let mut pass = 0;
+    let mut relaxed = false;
     while alive_faces > target {
         let mut heap = BinaryHeap::from(st.all_entries());
         peak_heap = peak_heap.max(heap.len());
@@ -780,8 +782,18 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
             }
         }
         pass += 1;
-        if report.collapses == before || pass >= 4 {
+        if alive_faces <= target {
             break;
+        }
+        if report.collapses == before || pass >= 4 {
+            if relaxed || st.min_quality == 0.0 {
+                break;
+            }
+            // What is left would only create triangles below `min_quality`: take those
+            // collapses rather than miss the target (topology, normal and fold-over checks stay).
+            st.min_quality = 0.0;
+            relaxed = true;
+            report.quality_relaxed = true;
         }
     }
     report.working_bytes = st.pos.capacity() * 24

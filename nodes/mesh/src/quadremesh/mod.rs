@@ -52,7 +52,7 @@ use field::{Adjacency, orientation_field, vertex_normals};
 use work::{CORNER, FEATURE, SMOOTH, Surface, WorkMesh, key};
 
 /// Relative tolerance on the output face count that the calibration aims for.
-pub const FACE_COUNT_TOLERANCE: f64 = 0.05;
+pub const FACE_COUNT_TOLERANCE: f64 = 0.02;
 
 /// Options of [`quad_remesh`].
 #[derive(Debug, Clone, PartialEq)]
@@ -359,6 +359,63 @@ fn vertex_sizes(inp: &Input, base: f64, adaptive: f64) -> Vec<f64> {
     s.iter().map(|x| base * x * c).collect()
 }
 
+/// One calibration round's extraction: the round whose count comes closest to the target wins.
+struct Round {
+    /// Output count over target.
+    off: f64,
+    mesh: work::Compact,
+    pos: Vec<DVec3>,
+    polys: Vec<Vec<u32>>,
+    unpaired: usize,
+}
+
+/// Smallest thickness cap, relative to the uniform working edge: thinner parts than this get no
+/// finer quads (a budget guard against noise that overlaps itself).
+const THIN_FLOOR: f64 = 0.2;
+
+/// Largest working edge at each input vertex that keeps a thin part round: half the thickness
+/// under the vertex (a ray inward along the normal to the opposite sheet, which must face the
+/// other way), so a rod gets at least six edges around. Edges longer than that let the remesh
+/// flatten a rod onto one side, which then self-intersects. Open sheets (no opposite side) get
+/// no cap; caps are smoothed over neighbours and never below `floor`.
+fn thickness_caps(inp: &Input, bvh: &TriangleBvh, floor: f64) -> Vec<f64> {
+    let n = inp.pos.len();
+    let normals = vertex_normals(&inp.pos, &inp.tris);
+    let none = 1e3 * floor.max(1e-300);
+    let raw: Vec<f64> = (0..n)
+        .into_par_iter()
+        .map(|v| {
+            let nv = normals[v];
+            if nv == DVec3::ZERO {
+                return none;
+            }
+            let eps = 1e-6 * floor;
+            let origin = inp.pos[v] - nv * eps;
+            match bvh.ray_cast(origin, -nv, f64::INFINITY) {
+                Some(hit) if bvh.triangle_normal(hit.triangle).dot(nv) < 0.0 => {
+                    (0.5 * (hit.t + eps)).clamp(floor, none)
+                }
+                _ => none,
+            }
+        })
+        .collect();
+    let adj = Adjacency::new(n, &inp.tris);
+    let mut cap = raw;
+    for _ in 0..2 {
+        cap = (0..n)
+            .map(|v| {
+                let nb = adj.of(v);
+                if nb.is_empty() {
+                    return cap[v];
+                }
+                let mean = nb.iter().map(|&w| cap[w as usize]).sum::<f64>() / nb.len() as f64;
+                cap[v].min(mean)
+            })
+            .collect();
+    }
+    cap
+}
+
 /// Output polygon mesh with per-vertex classes and feature edges, before relaxation.
 struct Poly {
     pos: Vec<DVec3>,
@@ -512,7 +569,9 @@ fn relax_polys(poly: &mut Poly, surface: &Surface<'_>, iterations: usize) {
                     let d = c - p[v];
                     p[v] + d - nv * nv.dot(d)
                 };
-                surface.project(target).0
+                // A move that lands on a sheet facing away (across a thin rod) is not taken:
+                // repeated, it folds the rod's ring flat onto one side.
+                surface.project_facing(target, vn[v]).unwrap_or(p[v])
             })
             .collect();
         let old = std::mem::replace(&mut poly.pos, new);
@@ -629,7 +688,14 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) {
             .map(|&v| {
                 let nb = &nbrs[v as usize];
                 let c = nb.iter().map(|&w| poly.pos[w as usize]).sum::<DVec3>() / nb.len() as f64;
-                (v, surface.project(c).0)
+                // The centroid of a thin rod's ring lies on its axis: land on the sheet the
+                // vertex is on (facing like the input under it), or stay.
+                let p = poly.pos[v as usize];
+                let facing = surface
+                    .bvh
+                    .closest(p)
+                    .map_or(DVec3::ZERO, |h| surface.bvh.triangle_normal(h.triangle));
+                (v, surface.project_facing(c, facing).unwrap_or(p))
             })
             .collect();
         for (v, p) in moved {
@@ -718,8 +784,18 @@ pub fn quad_remesh(
     };
     let (feat, boundary) = features(&inp, opts.crease_angle_deg, 2.0 * base);
     let feature_edges = feat.len();
-    let sizes = vertex_sizes(&inp, base, opts.adaptive);
     let bvh = TriangleBvh::new(&tri_mesh);
+    let cap = thickness_caps(&inp, &bvh, THIN_FLOOR * base);
+    let sizes: Vec<f64> = vertex_sizes(&inp, base, opts.adaptive)
+        .iter()
+        .zip(&cap)
+        .map(|(s, c)| s.min(*c))
+        .collect();
+    let tri_cap: Vec<f64> = inp
+        .tris
+        .iter()
+        .map(|t| t.iter().map(|&v| cap[v as usize]).sum::<f64>() / 3.0)
+        .collect();
     let mut tri_size: Vec<f64> = inp
         .tris
         .iter()
@@ -737,7 +813,8 @@ pub fn quad_remesh(
     times.prepare = t0.elapsed().as_secs_f64();
 
     let mut rounds = 0;
-    let mut unpaired;
+    const MAX_ROUNDS: usize = 6;
+    let mut best: Option<Round> = None;
     let result = loop {
         rounds += 1;
         let t1 = Instant::now();
@@ -801,22 +878,43 @@ pub fn quad_remesh(
         polys.retain(|f| !f.is_empty());
         let q = polys.iter().filter(|f| f.len() == 4).count();
         let t = polys.len() - q;
-        unpaired = t;
         let predicted = if opts.pure_quad { 4 * q + 3 * t } else { q + t } as f64;
         times.extract += t3.elapsed().as_secs_f64();
         let off = predicted / target;
-        if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.6 || rounds >= 4 {
-            break (c, pos, polys);
+        if best
+            .as_ref()
+            .is_none_or(|b| (off - 1.0).abs() < (b.off - 1.0).abs())
+        {
+            best = Some(Round {
+                off,
+                mesh: c,
+                pos,
+                polys,
+                unpaired: t,
+            });
+        }
+        if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.8 || rounds >= MAX_ROUNDS {
+            break best.take();
         }
         let ratio = off.sqrt().clamp(0.5, 2.0);
         for s in work.size.iter_mut() {
             *s *= ratio;
         }
-        for s in tri_size.iter_mut() {
-            *s *= ratio;
+        // Thin parts keep their cap whatever the calibration does to the rest.
+        for (s, c) in tri_size.iter_mut().zip(&tri_cap) {
+            *s = (*s * ratio).min(*c);
         }
     };
-    let (c, pos, mut polys) = result;
+    let Some(Round {
+        mesh: c,
+        pos,
+        mut polys,
+        unpaired,
+        ..
+    }) = result
+    else {
+        unreachable!("the last round is always kept")
+    };
     let t3 = Instant::now();
     let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
     let mut poly = if opts.pure_quad {
@@ -839,8 +937,23 @@ pub fn quad_remesh(
         bvh: &bvh,
         tri_size: &tri_size,
     };
-    // Project the split points first, then relax.
-    let projected: Vec<DVec3> = poly.pos.par_iter().map(|&p| surface.project(p).0).collect();
+    // Project the split points first, then relax. Each point goes to the sheet that faces like
+    // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
+    // the plain closest point could be on the far side (the ring then folds flat); such a point
+    // stays where it is and the relaxation brings it to the surface.
+    let mut normals = vec![DVec3::ZERO; poly.pos.len()];
+    for f in poly.faces.iter() {
+        let n = newell(&poly.pos, f);
+        for &v in f {
+            normals[v as usize] += n;
+        }
+    }
+    let projected: Vec<DVec3> = poly
+        .pos
+        .par_iter()
+        .zip(&normals)
+        .map(|(&p, &n)| surface.project_facing(p, n).unwrap_or(p))
+        .collect();
     let before = std::mem::replace(&mut poly.pos, projected);
     let flipped: Vec<u32> = poly
         .faces

@@ -28,9 +28,10 @@ const CONCAVITY: f64 = 0.02;
 /// is √2, the short one of a 120° rhombus 1).
 const SHORT_DIAGONAL: f64 = 1.2;
 
-/// Smallest cosine between a face normal around a merged corner and their mean (35°): collapses
-/// stay where the surface is flat at the scale of the quads. On a thin rod, a ring of few quads
-/// that loses one can fold flat onto one side in the final relaxation.
+/// Smallest cosine between a face normal around a merged corner and their mean, and between the
+/// two faces of a rotated edge (35°): the operations stay where the surface is flat at the scale
+/// of the quads. On a thin rod ringed by a few quads, a changed ring can fold flat onto one side
+/// in the final relaxation.
 const FLAT_FAN: f64 = 0.82;
 
 /// Convex polygon whose normal agrees with `reference`.
@@ -207,8 +208,16 @@ impl<'a> Optimizer<'a> {
         if sorted.len() != poly.len() {
             return false;
         }
-        let reference =
-            newell(self.pos, &self.faces[f1 as usize]) + newell(self.pos, &self.faces[f2 as usize]);
+        let (n1, n2) = (
+            newell(self.pos, &self.faces[f1 as usize]),
+            newell(self.pos, &self.faces[f2 as usize]),
+        );
+        // Only where the two faces are nearly flat together: across a sharp bend (a thin rod
+        // ringed by a few quads) the new diagonal cuts through the part.
+        if n1.normalize_or_zero().dot(n2.normalize_or_zero()) < FLAT_FAN {
+            return false;
+        }
+        let reference = n1 + n2;
         let new_faces: Option<(Vec<u32>, Vec<u32>, u32, u32)> = match (l1, l2) {
             (4, 4) => {
                 // Hexagon poly = [b, p, q, a, r, s]; diagonal 0–3 is the current edge.

@@ -39,14 +39,21 @@ pub(crate) struct Surface<'a> {
 
 impl Surface<'_> {
     /// Closest point on the input and the target edge length there.
-    pub fn project(&self, p: DVec3) -> (DVec3, f64) {
-        match self.bvh.closest(p) {
-            Some(c) => (
+    /// Closest point on the input when the input faces the same way as `normal` there; `None`
+    /// when the closest point is on a sheet facing away (the far side of a thin part).
+    pub fn project_facing(&self, p: DVec3, normal: DVec3) -> Option<DVec3> {
+        self.project_facing_sized(p, normal).map(|(q, _)| q)
+    }
+
+    /// [`Surface::project_facing`] with the target size there, like [`Surface::project`].
+    pub fn project_facing_sized(&self, p: DVec3, normal: DVec3) -> Option<(DVec3, f64)> {
+        let c = self.bvh.closest(p)?;
+        (self.bvh.triangle_normal(c.triangle).dot(normal) > 0.0).then(|| {
+            (
                 c.point,
                 self.tri_size.get(c.triangle).copied().unwrap_or(1.0),
-            ),
-            None => (p, self.tri_size.first().copied().unwrap_or(1.0)),
-        }
+            )
+        })
     }
 }
 
@@ -608,7 +615,11 @@ impl WorkMesh {
                     let d = goal - p;
                     p + d - n * n.dot(d)
                 };
-                surface.project(target)
+                // Only onto the sheet the vertex is on: across a thin rod the closest point of
+                // a move may be on the far side, and repeated moves fold the ring flat.
+                surface
+                    .project_facing_sized(target, normals[v])
+                    .unwrap_or((p, this.size[v]))
             })
             .collect();
         let old = std::mem::take(&mut self.pos);
