@@ -103,6 +103,39 @@ fn torus_keeps_genus_one() {
     assert!(rep.valence4_share > 0.9, "{}", rep.valence4_share);
 }
 
+#[test]
+fn a_thin_ring_stays_round_below_its_thickness() {
+    // Tube radius 0.06 on a ring of radius 2: at 400 quads the uniform quad side (≈ 0.11) is
+    // wider than the tube, which would be flattened onto one side. Thin parts keep at least six
+    // working edges around instead, so the count may exceed the target here.
+    let (major, minor) = (2.0, 0.06);
+    let m = torus(DVec3::ZERO, major, minor, 400, 12);
+    let (out, rep) = quad_remesh(&m, &opts(400)).expect("remesh");
+    let s = check_sound(&m, &out, 400, f64::INFINITY);
+    assert_eq!(s.genus, Some(1));
+    assert!(rep.faces >= 400);
+    let tube = |p: DVec3| {
+        let ring = DVec3::new(p.x, p.y, 0.0).normalize_or_zero() * major;
+        p.distance(ring)
+    };
+    // On the tube: all but a few vertices whose projection a flip check undid (they stay within
+    // a third of the radius).
+    let off: Vec<f64> = out
+        .positions
+        .iter()
+        .map(|p| (tube(*p) - minor).abs() / minor)
+        .filter(|d| *d >= 0.1)
+        .collect();
+    assert!(off.len() * 1000 <= out.positions.len(), "{off:?}");
+    assert!(off.iter().all(|d| *d < 0.35), "{off:?}");
+    // Round, not flat: every input vertex is near the output surface.
+    let bvh = TriangleBvh::new(&out);
+    for p in &m.positions {
+        let d = bvh.closest(*p).expect("closest").distance_squared.sqrt();
+        assert!(d < 0.3 * minor, "{p} is {d} from the output");
+    }
+}
+
 fn on_box_face(p: DVec3, axis: usize, value: f64) -> bool {
     (p[axis] - value).abs() < 1e-9
 }

@@ -373,9 +373,14 @@ struct Round {
 /// finer quads (a budget guard against noise that overlaps itself).
 const THIN_FLOOR: f64 = 0.2;
 
-/// Largest working edge at each input vertex that keeps a thin part round: half the thickness
-/// under the vertex (a ray inward along the normal to the opposite sheet, which must face the
-/// other way), so a rod gets at least six edges around. Edges longer than that let the remesh
+/// Largest working edge, relative to the thickness of a thin part: 0.5 gives a rod about six
+/// working edges (twelve output quads) around. Measured on the synthetic statue's rods: 0.65 and
+/// 0.8 still let some coarse targets (5k quads) flatten a rod and self-intersect.
+const THIN_EDGES: f64 = 0.5;
+
+/// Largest working edge at each input vertex that keeps a thin part round: [`THIN_EDGES`] times
+/// the thickness under the vertex (a ray inward along the normal to the opposite sheet, which
+/// must face the other way). Edges longer than that let the remesh
 /// flatten a rod onto one side, which then self-intersects. Open sheets (no opposite side) get
 /// no cap; caps are smoothed over neighbours and never below `floor`.
 fn thickness_caps(inp: &Input, bvh: &TriangleBvh, floor: f64) -> Vec<f64> {
@@ -393,7 +398,7 @@ fn thickness_caps(inp: &Input, bvh: &TriangleBvh, floor: f64) -> Vec<f64> {
             let origin = inp.pos[v] - nv * eps;
             match bvh.ray_cast(origin, -nv, f64::INFINITY) {
                 Some(hit) if bvh.triangle_normal(hit.triangle).dot(nv) < 0.0 => {
-                    (0.5 * (hit.t + eps)).clamp(floor, none)
+                    (THIN_EDGES * (hit.t + eps)).clamp(floor, none)
                 }
                 _ => none,
             }

@@ -40,7 +40,9 @@ pub(crate) struct Surface<'a> {
 impl Surface<'_> {
     /// Closest point on the input and the target edge length there.
     /// Closest point on the input when the input faces the same way as `normal` there; `None`
-    /// when the closest point is on a sheet facing away (the far side of a thin part).
+    /// when the closest point is on a sheet facing away (the far side of a thin part). (Looking
+    /// along the normal for a sheet that faces the right way instead was measured worse: with
+    /// poor normals the ray reaches distant sheets.)
     pub fn project_facing(&self, p: DVec3, normal: DVec3) -> Option<DVec3> {
         self.project_facing_sized(p, normal).map(|(q, _)| q)
     }
