@@ -1,6 +1,7 @@
 """Decimation and repair side by side with pymeshlab and fast-simplification on the real scans.
 
 Run: .venv/bin/python tests/interop/bench_decimate_peers.py [--quick] [--synthetic N]
+(--synthetic N: only the synthetic statue TIN of about N triangles, at 70 %, 30 % and 10 %.)
 Builds nodes/mesh/examples/decimate_cli.rs (release) for our numbers. Every result, ours and the
 peers', is measured by the same code below: mean and max distance from the original vertices to
 the result (open3d RaycastingScene, as a fraction of the input's bounding-box diagonal),
@@ -157,12 +158,19 @@ def main():
     build_cli()
     rows = []
     worse = []
-    for name, rel in MESHES[:3] if quick else MESHES:
-        path = os.path.join(DATA, rel)
+    inputs = [(name, os.path.join(DATA, rel), (0.7, 0.3)) for name, rel in (MESHES[:3] if quick else MESHES)]
+    tmp = tempfile.TemporaryDirectory()
+    if "--synthetic" in sys.argv:
+        # The synthetic statue TIN at full density (the speed and memory case: 10 % as well).
+        n = int(sys.argv[sys.argv.index("--synthetic") + 1])
+        path = os.path.join(tmp.name, f"statue_{n}.ply")
+        subprocess.run([CLI, "--synthetic", str(n), path, "--ratio", "1.0"], check=True, capture_output=True)
+        inputs = [(f"statue-{n // 1000}k", path, (0.7, 0.3, 0.1))]
+    for name, path, ratios in inputs:
         v0, f0 = load(path)
         diag = float(np.linalg.norm(v0.max(axis=0) - v0.min(axis=0)))
         nm0, bnd0, folds0 = topology(v0, f0)
-        for ratio in (0.7, 0.3):
+        for ratio in ratios:
             v, f, dt, _ = run_ours(path, ratio)
             ours = row(name, ratio, "ours", v0, f0, v, f, dt, diag, bnd0)
             rows.append(ours)

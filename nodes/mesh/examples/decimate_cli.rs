@@ -1,7 +1,7 @@
 //! Command-line decimation (and repair) of a mesh file, printing one JSON line of numbers for
 //! the peer comparison in `tests/interop/bench_decimate_peers.py`.
 //!
-//! `decimate_cli IN OUT [--ratio R | --faces N] [--locked-boundary] [--repair]`
+//! `decimate_cli IN OUT [--ratio R | --faces N] [--locked-boundary] [--area-weighted] [--min-quality Q] [--max-normal-angle DEG] [--repair]`
 //! `decimate_cli --synthetic TRIANGLES OUT [--ratio R]` decimates the synthetic statue.
 //! Times cover the algorithm only (not reading or writing).
 
@@ -49,6 +49,15 @@ fn main() -> ExitCode {
                 i += 1;
             }
             "--locked-boundary" => opts.boundary = BoundaryMode::Locked,
+            "--area-weighted" => opts.area_weighted = true,
+            "--min-quality" => {
+                opts.min_quality = next(i).parse().unwrap_or(opts.min_quality);
+                i += 1;
+            }
+            "--max-normal-angle" => {
+                opts.max_normal_angle = next(i).parse().unwrap_or(opts.max_normal_angle);
+                i += 1;
+            }
             "--repair" => do_repair = true,
             a => pos.push(PathBuf::from(a)),
         }

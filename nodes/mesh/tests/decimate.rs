@@ -308,3 +308,36 @@ fn real_scans_decimate_soundly_and_order_independently() {
         }
     }
 }
+
+#[test]
+fn full_density_statue_to_ten_percent_stays_on_the_surface() {
+    // The marching-tetrahedra TIN is full of slivers; collapses that would create one are
+    // penalised, not refused (refusing them left only expensive collapses: a 300× larger mean
+    // distance at this size).
+    use montedoro_geom::spatial::TriangleBvh;
+    use montedoro_geom::synthetic::statue::{StatueParams, statue_mesh};
+    let m = statue_mesh(&StatueParams {
+        target_triangles: 1_500_000,
+        ..Default::default()
+    });
+    let opts = DecimateOptions {
+        target: Target::Ratio(0.1),
+        ..Default::default()
+    };
+    let (out, report) = decimate(&m, &opts).unwrap();
+    assert!(report.target_met, "{report:?}");
+    let s = mesh_stats(&out).unwrap();
+    assert_eq!(s.non_manifold_edges, 0);
+    assert_eq!(count_foldovers(&out, 150.0), 0);
+    let bbox = montedoro_geom::bbox::Aabb::from_points(&m.positions);
+    let diag = bbox.diagonal();
+    let bvh = TriangleBvh::new(&out);
+    let sum: f64 = m
+        .positions
+        .iter()
+        .map(|p| bvh.closest(*p).unwrap().distance_squared.sqrt())
+        .sum();
+    let mean = sum / m.positions.len() as f64 / diag;
+    // Measured 1.2e-6 of the diagonal (pymeshlab 1.2e-6); refusing the collapses gave 3.3e-4.
+    assert!(mean < 1e-5, "mean distance {mean:e} of the diagonal");
+}

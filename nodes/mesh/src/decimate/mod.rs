@@ -64,7 +64,8 @@ pub struct DecimateOptions {
     /// range 1 – 90.
     pub max_normal_angle: f64,
     /// Triangles worse than this shape quality (`4√3·area/Σ edge²`, 1 = equilateral) are not
-    /// created unless the collapse improves on the face it replaces. Default 0.05; range 0 – 0.5.
+    /// created unless the collapse improves on the face it replaces, while anything cheaper than
+    /// four times its cost is left (a penalty, not a refusal). Default 0.05; range 0 – 0.5.
     pub min_quality: f64,
     /// Weight each face's plane quadric by its area (and constraint quadrics by the squared
     /// edge length). Default false: unweighted quadrics, which measured lower maximum error
@@ -128,9 +129,6 @@ pub struct DecimateReport {
     pub max_error: f64,
     /// Peak bytes of the working arrays (positions, faces, adjacency, quadrics, heap).
     pub working_bytes: usize,
-    /// The quality floor was dropped to reach the target (the last collapses could only create
-    /// triangles worse than [`DecimateOptions::min_quality`]).
-    pub quality_relaxed: bool,
 }
 
 /// Why [`decimate`] refused.

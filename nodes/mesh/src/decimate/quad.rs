@@ -30,7 +30,6 @@ pub(crate) fn decimate_quads(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, Deci
         frozen_vertices: 0,
         max_error: 0.0,
         working_bytes: 0,
-        quality_relaxed: false,
     };
     if report.target_met || target >= nf {
         return (mesh.clone(), report);

@@ -111,9 +111,23 @@ impl Entry {
         (self.lo >> 32) as u32
     }
     fn time(&self) -> u32 {
-        self.lo as u32
+        self.lo as u32 & !WAIVE_QUALITY
+    }
+    /// Pushed back after a quality rejection, at a penalised cost: the quality floor no longer
+    /// applies to it.
+    fn waives_quality(&self) -> bool {
+        self.lo as u32 & WAIVE_QUALITY != 0
     }
 }
+
+/// Flag bit in an entry's time: see [`Entry::waives_quality`].
+const WAIVE_QUALITY: u32 = 1 << 31;
+
+/// Cost factor of a collapse that would create a triangle below the quality floor: it goes back
+/// into the heap at this multiple of its cost (plus a hundredth of its edge length, squared), and
+/// is taken when nothing cheaper is left. Rejecting such collapses outright left only expensive
+/// ones elsewhere: on a sliver-rich marching-tetrahedra TIN at 10 % the mean distance grew 300×.
+const QUALITY_PENALTY: f64 = 4.0;
 
 const ALIVE: u8 = 1;
 const BOUNDARY: u8 = 2;
@@ -235,12 +249,13 @@ impl State {
 
     /// Checks the collapse of `r` into `s` at `p`; on success leaves the faces of `s` in `fs`
     /// and of `r` in `fr`.
-    fn check(&mut self, s: u32, r: u32, p: DVec3) -> Result<(), Reject> {
+    fn check(&mut self, s: u32, r: u32, p: DVec3, quality: bool) -> Result<(), Reject> {
         let mut fs = std::mem::take(&mut self.fs);
         let mut fr = std::mem::take(&mut self.fr);
         self.gather(s, &mut fs);
         self.gather(r, &mut fr);
-        let res = self.check_with(s, r, p, &fs, &fr);
+        let floor = if quality { self.min_quality } else { 0.0 };
+        let res = self.check_with(s, r, p, &fs, &fr, floor);
         self.fs = fs;
         self.fr = fr;
         res
@@ -253,6 +268,7 @@ impl State {
         p: DVec3,
         fs: &[u32],
         fr: &[u32],
+        min_quality: f64,
     ) -> Result<(), Reject> {
         let shared: Vec<u32> = fr
             .iter()
@@ -323,7 +339,7 @@ impl State {
                     return Err(Reject::Normal);
                 }
                 let q1 = tri_quality(p, px, py);
-                if q1 < self.min_quality && q1 < tri_quality(old, px, py) {
+                if q1 < min_quality && q1 < tri_quality(old, px, py) {
                     return Err(Reject::Quality);
                 }
                 fan.push((f, x, y, n1 / l1));
@@ -734,12 +750,10 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
         frozen_vertices,
         max_error: 0.0,
         working_bytes: 0,
-        quality_relaxed: false,
     };
     let mut alive_faces = nf;
     let mut peak_heap = 0usize;
     let mut pass = 0;
-    let mut relaxed = false;
     while alive_faces > target {
         let mut heap = BinaryHeap::from(st.all_entries());
         peak_heap = peak_heap.max(heap.len());
@@ -764,7 +778,7 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
             } else {
                 (a, b)
             };
-            match st.check(s, r, p) {
+            match st.check(s, r, p, !e.waives_quality()) {
                 Ok(()) => {
                     alive_faces -= st.collapse(s, r, p);
                     report.collapses += 1;
@@ -777,7 +791,12 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
                 }
                 Err(Reject::Topology) => report.rejected_topology += 1,
                 Err(Reject::Normal) => report.rejected_normal += 1,
-                Err(Reject::Quality) => report.rejected_quality += 1,
+                Err(Reject::Quality) => {
+                    report.rejected_quality += 1;
+                    let edge = st.pos[a as usize].distance_squared(st.pos[b as usize]);
+                    let penalised = QUALITY_PENALTY * cost + 1e-4 * edge;
+                    heap.push(Reverse(Entry::new(penalised, a, b, t | WAIVE_QUALITY)));
+                }
                 Err(Reject::Locked) => report.rejected_locked += 1,
             }
         }
@@ -786,14 +805,7 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
             break;
         }
         if report.collapses == before || pass >= 4 {
-            if relaxed || st.min_quality == 0.0 {
-                break;
-            }
-            // What is left would only create triangles below `min_quality`: take those
-            // collapses rather than miss the target (topology, normal and fold-over checks stay).
-            st.min_quality = 0.0;
-            relaxed = true;
-            report.quality_relaxed = true;
+            break;
         }
     }
     report.working_bytes = st.pos.capacity() * 24

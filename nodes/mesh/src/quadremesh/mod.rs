@@ -6,7 +6,8 @@
 //!    detect features (boundary edges, and creases whose dihedral angle exceeds
 //!    `crease_angle_deg`, keeping only crease chains long enough to be real), and a target edge
 //!    length per input vertex from the target face count, the area and — with `adaptive > 0` —
-//!    the curvature.
+//!    the curvature, capped at half the local thickness (a ray inward to the opposite sheet) so
+//!    thin parts keep about six edges around.
 //! 2. **Remesh**: a remesh of the input at that length (split long edges, collapse short ones
 //!    with link-condition, normal and surface-deviation checks, flip towards valence 6,
 //!    tangential relaxation with projection onto the input). From the second round on, lengths
@@ -17,13 +18,16 @@
 //!    Gauss–Seidel smoothing), held to feature tangents and pulled to principal curvature
 //!    directions where curvature is anisotropic.
 //! 4. **Extraction**: triangles are paired into quads whose sides follow the field (greedy by
-//!    score, then augmenting paths); edge rotations between quads then bring valences towards 4
-//!    and adjacent left-over triangles are merged. With `pure_quad` every face is then split
+//!    score, then augmenting paths); edge rotations between quads and collapses of quads along a
+//!    short diagonal then bring valences towards 4 (Tarini et al. 2010) and adjacent left-over
+//!    triangles are merged. With `pure_quad` every face is then split
 //!    once, Catmull–Clark style (a quad into four, a left-over triangle into three), so the
 //!    output is 100 % quads; otherwise the paired mesh is the quad-dominant output. The working
 //!    density is recalibrated until the final count is within [`FACE_COUNT_TOLERANCE`] of the
-//!    target.
-//! 5. **Relax**: output vertices are relaxed tangentially and projected onto the input.
+//!    target (the closest of at most six rounds is kept; thin-part caps hold, so a target too
+//!    small for the thin parts gives more faces).
+//! 5. **Relax**: output vertices are relaxed tangentially and projected onto the input, only
+//!    onto a sheet facing like the vertex (never the far side of a thin part).
 //!
 //! Guarantees, by construction (every local operation preserves them) and checked by the tests:
 //! a closed input gives a closed output, no non-manifold edges or vertices, orientation
