@@ -8,6 +8,7 @@
 //! rebuilds the array when it has grown too much. Faces removed by a collapse are only marked
 //! dead, and other vertices' runs skip them.
 
+use super::heap::QuadHeap;
 use super::{
     BoundaryMode, DecimateMode, DecimateOptions, DecimateReport, target_faces, within_target,
 };
@@ -15,8 +16,6 @@ use crate::topology::{edge_faces, tri_normal, tri_quality};
 use glam::{DMat3, DVec3};
 use montedoro_geom::{Faces, Mesh};
 use rayon::prelude::*;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 /// Cosine of the fold-over angle: adjacent faces may never end up more than 150° apart.
 const FOLD_COS: f64 = -0.866_025_403_784_438_6;
@@ -223,10 +222,10 @@ impl State {
         Some((best.0, best.1 + self.centre))
     }
 
-    fn entry(&self, a: u32, b: u32) -> Option<Reverse<Entry>> {
+    fn entry(&self, a: u32, b: u32) -> Option<Entry> {
         let (a, b) = if a < b { (a, b) } else { (b, a) };
         self.cost(a, b)
-            .map(|(cost, _)| Reverse(Entry::new(cost, a, b, self.time)))
+            .map(|(cost, _)| Entry::new(cost, a, b, self.time))
     }
 
     /// Alive faces of `v` into `out`.
@@ -439,7 +438,7 @@ impl State {
     }
 
     /// New heap entries for every edge at `s`.
-    fn push_edges(&mut self, s: u32, heap: &mut BinaryHeap<Reverse<Entry>>) {
+    fn push_edges(&mut self, s: u32, heap: &mut QuadHeap<Entry>) {
         self.stamp = self.stamp.wrapping_add(2);
         if self.stamp < 2 {
             self.mark.iter_mut().for_each(|m| *m = 0);
@@ -490,7 +489,7 @@ impl State {
         }
     }
 
-    fn all_entries(&self) -> Vec<Reverse<Entry>> {
+    fn all_entries(&self) -> Vec<Entry> {
         let mut edges: Vec<(u32, u32)> = Vec::new();
         for (f, t) in self.tris.iter().enumerate() {
             if self.face_alive[f] {
@@ -755,11 +754,11 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
     let mut peak_heap = 0usize;
     let mut pass = 0;
     while alive_faces > target {
-        let mut heap = BinaryHeap::from(st.all_entries());
+        let mut heap = QuadHeap::from_vec(st.all_entries());
         peak_heap = peak_heap.max(heap.len());
         let before = report.collapses;
         while alive_faces > target {
-            let Some(Reverse(e)) = heap.pop() else { break };
+            let Some(e) = heap.pop() else { break };
             let (a, b, t) = (e.a(), e.b(), e.time());
             if st.changed[a as usize] > t
                 || st.changed[b as usize] > t
@@ -795,7 +794,7 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
                     report.rejected_quality += 1;
                     let edge = st.pos[a as usize].distance_squared(st.pos[b as usize]);
                     let penalised = QUALITY_PENALTY * cost + 1e-4 * edge;
-                    heap.push(Reverse(Entry::new(penalised, a, b, t | WAIVE_QUALITY)));
+                    heap.push(Entry::new(penalised, a, b, t | WAIVE_QUALITY));
                 }
                 Err(Reject::Locked) => report.rejected_locked += 1,
             }
