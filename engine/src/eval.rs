@@ -132,13 +132,20 @@ impl Engine {
             remaining: &remaining,
             used: &used,
         };
+        // The sources are fixed before anything runs: a node whose inputs finish while the
+        // sources are being spawned is launched by its last input, and must not be launched a
+        // second time here (that double-counted its dependants and left some never run).
+        let sources: Vec<usize> = graph
+            .order
+            .iter()
+            .copied()
+            .filter(|&i| remaining[i].load(Ordering::SeqCst) == 0)
+            .collect();
         let body = || {
             rayon::scope(|s| {
-                for &i in &graph.order {
-                    if remaining[i].load(Ordering::SeqCst) == 0 {
-                        let ctx = &ctx;
-                        s.spawn(move |s| ctx.launch(s, i));
-                    }
+                for &i in &sources {
+                    let ctx = &ctx;
+                    s.spawn(move |s| ctx.launch(s, i));
                 }
             })
         };

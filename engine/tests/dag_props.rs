@@ -97,3 +97,52 @@ proptest! {
         prop_assert!(cyc.iter().any(|d| d.message.contains(&format!("n{a}")) && d.message.contains(&format!("n{b}"))), "{:?}", cyc);
     }
 }
+
+/// Many sources, each read by one node, all read by a last one. While the sources are being
+/// spawned, finished ones already release their readers; a reader must still run exactly once
+/// (launched twice, it counted its dependants down twice and the last node never ran).
+#[test]
+fn every_node_runs_once_when_inputs_finish_during_the_launch() {
+    let (reg, _) = toy_registry();
+    let width = 300;
+    let mut src = String::from("(format: 1, nodes: {\n");
+    // Sources first, so the readers come after all of them in the evaluation order.
+    for i in 0..width {
+        src.push_str(&format!(
+            "\"s{i}\": (type: \"ToyMulti\", params: {{\"value\": {i}.5}}),\n"
+        ));
+    }
+    for i in 0..width {
+        src.push_str(&format!(
+            "\"r{i}\": (type: \"ToyMulti\", params: {{\"value\": 1.5}}, inputs: {{\"in\": [\"s{i}.out\"]}}),\n"
+        ));
+    }
+    let all: Vec<String> = (0..width).map(|i| format!("\"r{i}.out\"")).collect();
+    src.push_str(&format!(
+        "\"last\": (type: \"ToyMulti\", params: {{\"value\": 0.5}}, inputs: {{\"in\": [{}]}}),\n",
+        all.join(", ")
+    ));
+    src.push_str("})");
+    let loaded = load_str(&src, "wide.ron", Path::new("."), &reg, &[]);
+    assert!(!loaded.has_errors(), "{}", loaded.render(false));
+    let g = loaded.graph.unwrap();
+    for _ in 0..20 {
+        let e = Engine::new(reg.clone(), None);
+        let (r, _) = e
+            .run(
+                &g,
+                &RunOptions {
+                    jobs: Some(4),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+        let not_run: Vec<&str> = r
+            .nodes
+            .iter()
+            .filter(|n| n.output_hash.is_none())
+            .map(|n| n.id.as_str())
+            .collect();
+        assert!(not_run.is_empty(), "not run: {not_run:?}");
+    }
+}
