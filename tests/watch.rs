@@ -54,21 +54,25 @@ impl Watch {
     }
     /// Lines up to and including the next one that starts with `prefix`.
     fn until(&self, prefix: &str) -> Vec<String> {
+        self.until_line(|l| l.starts_with(prefix), prefix)
+    }
+    /// Lines up to and including the next one that contains `part`.
+    fn until_containing(&self, part: &str) -> Vec<String> {
+        self.until_line(|l| l.contains(part), part)
+    }
+    fn until_line(&self, hit: impl Fn(&str) -> bool, what: &str) -> Vec<String> {
         let deadline = Instant::now() + Duration::from_secs(30);
         let mut seen = Vec::new();
         while Instant::now() < deadline {
             if let Ok(l) = self.lines.recv_timeout(Duration::from_millis(100)) {
-                let hit = l.starts_with(prefix);
+                let found = hit(&l);
                 seen.push(l);
-                if hit {
+                if found {
                     return seen;
                 }
             }
         }
-        panic!(
-            "no line starting with {prefix:?}; saw:\n{}",
-            seen.join("\n")
-        );
+        panic!("no line with {what:?}; saw:\n{}", seen.join("\n"));
     }
     /// The `computed: …` line of the next finished run.
     fn next_run(&self) -> String {
@@ -138,7 +142,12 @@ fn watch_recomputes_exactly_what_changed() {
 
     // A broken save keeps the last results and says why; the next good save recovers.
     std::fs::write(&g, GRAPH.replace("\"value\": 2.0", "\"value\": 2.0,,")).unwrap();
-    let lines = w.until("[graph has errors]");
+    // The diagnostic goes to stderr and the status line to stdout: read by two threads, they
+    // can arrive in either order.
+    let mut lines = w.until("[graph has errors]");
+    if !lines.iter().any(|l| l.contains("syntax")) {
+        lines.extend(w.until_containing("syntax"));
+    }
     assert!(lines.iter().any(|l| l.contains("syntax")), "{lines:?}");
     std::fs::write(&g, GRAPH.replace("\"value\": 2.0", "\"value\": 5.0")).unwrap();
     assert_eq!(
