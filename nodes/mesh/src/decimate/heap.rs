@@ -1,7 +1,8 @@
 //! A 4-ary min-heap for the collapse queue. The queue of a million-triangle mesh holds millions of
-//! 16-byte entries; with four children per node the children of one node share one 64-byte cache
-//! line and the tree is half as deep, so a pop touches about half the cache lines of
-//! `std::collections::BinaryHeap` (which measured 39 % of a 1.5 M-triangle decimation). Entries
+//! 16-byte entries; with four children per node a node's children are 64 contiguous bytes and
+//! the tree is half as deep, so a pop touches fewer cache lines than
+//! `std::collections::BinaryHeap` (which measured 39 % of a 1.5 M-triangle decimation; this heap
+//! 25 %). Entries
 //! are totally ordered, so the pop order — and the decimation — is the same as with any other
 //! exact min-heap.
 

@@ -800,9 +800,6 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
             }
         }
         pass += 1;
-        if alive_faces <= target {
-            break;
-        }
         if report.collapses == before || pass >= 4 {
             break;
         }

@@ -498,20 +498,35 @@ fn drop_unreferenced(
         }
     }
     let keep = |v: usize| new_id[v] != u32::MAX;
-    let out_pos = (0..pos.len())
+    let (out_pos, out_class) = (0..pos.len())
         .filter(|&v| keep(v))
-        .map(|v| pos[v])
-        .collect();
-    let out_class = (0..pos.len())
-        .filter(|&v| keep(v))
-        .map(|v| class[v])
-        .collect();
+        .map(|v| (pos[v], class[v]))
+        .unzip();
     let out_feat = feat
         .iter()
         .filter(|&&(a, b)| keep(a as usize) && keep(b as usize))
         .map(|&(a, b)| key(new_id[a as usize], new_id[b as usize]))
         .collect();
     (out_pos, out_class, out_feat)
+}
+
+/// Sum of the (area-weighted) Newell normals of the faces around each vertex.
+fn vertex_normal_sums(pos: &[DVec3], faces: &Faces) -> Vec<DVec3> {
+    let mut n = vec![DVec3::ZERO; pos.len()];
+    for f in faces.iter() {
+        let fnorm = newell(pos, f);
+        for &v in f {
+            n[v as usize] += fnorm;
+        }
+    }
+    n
+}
+
+/// Mean over each triangle of a per-vertex value.
+fn per_triangle_mean(tris: &[[u32; 3]], values: &[f64]) -> Vec<f64> {
+    tris.iter()
+        .map(|t| t.iter().map(|&v| values[v as usize]).sum::<f64>() / 3.0)
+        .collect()
 }
 
 fn newell(pos: &[DVec3], f: &[u32]) -> DVec3 {
@@ -545,13 +560,7 @@ fn relax_polys(poly: &mut Poly, surface: &Surface<'_>, iterations: usize) {
     }
     let nbr: Vec<u32> = pairs.iter().map(|p| p.1).collect();
     for _ in 0..iterations {
-        let mut vn = vec![DVec3::ZERO; n];
-        for f in poly.faces.iter() {
-            let fnorm = newell(&poly.pos, f);
-            for &v in f {
-                vn[v as usize] += fnorm;
-            }
-        }
+        let vn = vertex_normal_sums(&poly.pos, &poly.faces);
         let p = &poly.pos;
         let (class, feat) = (&poly.class, &poly.feat);
         let new: Vec<DVec3> = (0..n)
@@ -800,16 +809,8 @@ pub fn quad_remesh(
         .zip(&cap)
         .map(|(s, c)| s.min(*c))
         .collect();
-    let tri_cap: Vec<f64> = inp
-        .tris
-        .iter()
-        .map(|t| t.iter().map(|&v| cap[v as usize]).sum::<f64>() / 3.0)
-        .collect();
-    let mut tri_size: Vec<f64> = inp
-        .tris
-        .iter()
-        .map(|t| t.iter().map(|&v| sizes[v as usize]).sum::<f64>() / 3.0)
-        .collect();
+    let tri_cap = per_triangle_mean(&inp.tris, &cap);
+    let mut tri_size = per_triangle_mean(&inp.tris, &sizes);
     let corner_cos = (opts.crease_angle_deg.min(179.0)).to_radians().cos();
     let mut work = WorkMesh::new(
         inp.pos.clone(),
@@ -950,13 +951,7 @@ pub fn quad_remesh(
     // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
     // the plain closest point could be on the far side (the ring then folds flat); such a point
     // stays where it is and the relaxation brings it to the surface.
-    let mut normals = vec![DVec3::ZERO; poly.pos.len()];
-    for f in poly.faces.iter() {
-        let n = newell(&poly.pos, f);
-        for &v in f {
-            normals[v as usize] += n;
-        }
-    }
+    let normals = vertex_normal_sums(&poly.pos, &poly.faces);
     let projected: Vec<DVec3> = poly
         .pos
         .par_iter()

@@ -397,13 +397,12 @@ impl<'a> Optimizer<'a> {
             }
             let merged_valence = val(a) + val(c) - 2;
             self.unlink(fi);
-            for g in self.around[c as usize].clone() {
-                let merged: Vec<u32> = self.faces[g as usize]
-                    .iter()
-                    .map(|&v| if v == c { a } else { v })
-                    .collect();
-                self.unlink(g);
-                self.link(g, merged);
+            // Faces around `a` already hold their merged form; those around `c` take theirs.
+            for (g, merged) in fan.into_iter().zip(merged_faces) {
+                if self.faces[g as usize].contains(&c) {
+                    self.unlink(g);
+                    self.link(g, merged);
+                }
             }
             self.valence[a as usize] = merged_valence;
             self.valence[c as usize] = 0;

@@ -38,7 +38,6 @@ pub(crate) struct Surface<'a> {
 }
 
 impl Surface<'_> {
-    /// Closest point on the input and the target edge length there.
     /// Closest point on the input when the input faces the same way as `normal` there; `None`
     /// when the closest point is on a sheet facing away (the far side of a thin part). (Looking
     /// along the normal for a sheet that faces the right way instead was measured worse: with
@@ -47,7 +46,7 @@ impl Surface<'_> {
         self.project_facing_sized(p, normal).map(|(q, _)| q)
     }
 
-    /// [`Surface::project_facing`] with the target size there, like [`Surface::project`].
+    /// [`Surface::project_facing`] with the target edge length there.
     pub fn project_facing_sized(&self, p: DVec3, normal: DVec3) -> Option<(DVec3, f64)> {
         let c = self.bvh.closest(p)?;
         (self.bvh.triangle_normal(c.triangle).dot(normal) > 0.0).then(|| {
