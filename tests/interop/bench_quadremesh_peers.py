@@ -5,7 +5,11 @@ valence-4 interior vertices, folded faces (normal against the input's), mean dis
 max (Hausdorff) distance, both as a fraction of the input's bbox diagonal, boundary edges,
 non-manifold edges and vertices, orientation, and time. Prints one table with both tools.
 
-Usage: .venv/bin/python tests/interop/bench_quadremesh_peers.py [--faces N] [--only NAME]
+Our remesher runs once per `--subdivisions` value (default both 1 and 2: one split of the paired
+layout, or two from a layout paired at a quarter of the density, which leaves fewer singular
+vertices); each is compared with Instant Meshes on its own.
+
+Usage: .venv/bin/python tests/interop/bench_quadremesh_peers.py [--faces N] [--only NAME] [--subdivisions 1,2]
 """
 
 import argparse
@@ -157,9 +161,10 @@ def run_im(vin, fin, faces, tmp):
     return v, f, secs
 
 
-def run_ours(cli, path, faces, tmp):
+def run_ours(cli, path, faces, tmp, subdivisions):
     out = Path(tmp) / "ours.obj"
-    r = subprocess.run([str(cli), str(path), str(out), "--faces", str(faces)], capture_output=True, text=True, check=True)
+    cmd = [str(cli), str(path), str(out), "--faces", str(faces), "--subdivisions", str(subdivisions)]
+    r = subprocess.run(cmd, capture_output=True, text=True, check=True)
     # Our time is the remesh alone, measured inside the binary.
     rep = json.loads(r.stdout.strip().splitlines()[-1])
     v, f = read_obj_polys(out)
@@ -170,6 +175,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--faces", type=int, default=10000)
     ap.add_argument("--only", default=None)
+    ap.add_argument("--subdivisions", default="1,2", help="comma-separated QuadRemesh subdivisions to run")
     a = ap.parse_args()
     if not DATA.exists():
         print("skipped: ../shared/data not present")
@@ -185,7 +191,7 @@ def main():
     except ImportError:
         have_im = False
         print("pyinstantmeshes not installed: only our numbers are shown")
-    hdr = f"{'mesh':15} {'tool':14} {'faces':>7} {'quad%':>7} {'val4%':>7} {'mean d':>9} {'max d':>9} {'holes':>6} {'nm e/v':>7} {'orient':>6} {'folds':>5} {'time s':>7}"
+    hdr = f"{'mesh':15} {'tool':15} {'faces':>7} {'quad%':>7} {'val4%':>7} {'mean d':>9} {'max d':>9} {'holes':>6} {'nm e/v':>7} {'orient':>6} {'folds':>5} {'time s':>7}"
     print(hdr)
     print("-" * len(hdr))
     worse = []
@@ -201,19 +207,21 @@ def main():
                 v, f, secs = run_im(vin, fin, a.faces, tmp)
                 rows["instant-meshes"] = (v, f, secs)
                 target_faces = len(f)
-            rows["montedoro"] = run_ours(cli, path, target_faces, tmp)
+            ours = [f"montedoro s={k}" for k in a.subdivisions.split(",")]
+            for tool in ours:
+                rows[tool] = run_ours(cli, path, target_faces, tmp, tool.split("=")[1])
             stats = {}
             for tool, (v, f, secs) in rows.items():
                 t = topology(f, len(v))
                 mean_d, max_d, folded = distances(vin, fin, v, f)
                 stats[tool] = (t, mean_d, max_d, secs)
                 print(
-                    f"{name:15} {tool:14} {t['faces']:7d} {100 * t['quad_share']:7.2f} {100 * t['v4_share']:7.2f} "
+                    f"{name:15} {tool:15} {t['faces']:7d} {100 * t['quad_share']:7.2f} {100 * t['v4_share']:7.2f} "
                     f"{mean_d:9.2e} {max_d:9.2e} {t['boundary']:6d} {t['nm_edges']:3d}/{t['nm_verts']:<3d} "
                     f"{'yes' if t['oriented'] else 'NO':>6} {folded:5d} {secs:7.2f}"
                 )
-            if "instant-meshes" in stats:
-                (to, mo, xo, so), (ti, mi, xi, si) = stats["montedoro"], stats["instant-meshes"]
+            for tool in ours if "instant-meshes" in stats else []:
+                (to, mo, xo, so), (ti, mi, xi, si) = stats[tool], stats["instant-meshes"]
                 for what, bad in [
                     ("quad share", to["quad_share"] < ti["quad_share"]),
                     ("valence-4 share", to["v4_share"] < ti["v4_share"]),
@@ -222,7 +230,7 @@ def main():
                     ("time", so > si),
                 ]:
                     if bad:
-                        worse.append(f"{name}: {what}")
+                        worse.append(f"{name} ({tool}): {what}")
     if worse:
         print("behind Instant Meshes on: " + "; ".join(worse))
     else:

@@ -1,7 +1,7 @@
 //! Command-line quad remesher for interop checks and benchmarks: reads a mesh, remeshes it and
 //! writes the result, printing the report as one JSON line.
 //!
-//! `quadremesh_cli INPUT OUTPUT --faces N [--adaptive A] [--dominant] [--crease DEG]`
+//! `quadremesh_cli INPUT OUTPUT --faces N [--adaptive A] [--dominant] [--crease DEG] [--subdivisions S]`
 
 use montedoro_geom::io::{read_mesh, write_mesh};
 use montedoro_mesh::quadremesh::{QuadRemeshOptions, quad_remesh};
@@ -27,6 +27,10 @@ fn main() -> ExitCode {
             }
             "--crease" => {
                 opts.crease_angle_deg = val.parse().unwrap_or(opts.crease_angle_deg);
+                i += 1;
+            }
+            "--subdivisions" => {
+                opts.subdivisions = val.parse().unwrap_or(1);
                 i += 1;
             }
             "--dominant" => opts.pure_quad = false,

@@ -136,6 +136,50 @@ fn a_thin_ring_stays_round_below_its_thickness() {
     }
 }
 
+#[test]
+fn two_subdivisions_leave_fewer_singular_vertices() {
+    let m = torus(DVec3::ZERO, 2.0, 0.7, 96, 40);
+    let (one, r1) = quad_remesh(&m, &opts(6000)).expect("remesh");
+    let two_opts = QuadRemeshOptions {
+        subdivisions: 2,
+        ..opts(6000)
+    };
+    let (two, r2) = quad_remesh(&m, &two_opts).expect("remesh");
+    check_sound(&m, &one, 6000, 0.05);
+    let s = check_sound(&m, &two, 6000, 0.05);
+    assert_eq!(s.genus, Some(1));
+    assert_eq!((r1.subdivisions, r2.subdivisions), (1, 2));
+    assert_eq!(r2.quad_share, 1.0);
+    assert!(
+        2 * r2.singularities <= r1.singularities,
+        "{} singular vertices with two splits, {} with one",
+        r2.singularities,
+        r1.singularities
+    );
+    // Vertices stay on the torus (within the chord error of the 96×40 input).
+    for p in &two.positions {
+        let ring = DVec3::new(p.x, p.y, 0.0).normalize_or_zero() * 2.0;
+        assert!((p.distance(ring) - 0.7).abs() < 0.01, "{p}");
+    }
+    let again = quad_remesh(&m, &two_opts).expect("remesh").0;
+    assert_eq!(encode_mesh(&two), encode_mesh(&again));
+}
+
+#[test]
+fn thin_parts_take_two_subdivisions_back_to_one() {
+    // The thin ring of the test above needs its working edges; split twice they would give about
+    // four times the target, so one split is used.
+    let m = torus(DVec3::ZERO, 2.0, 0.06, 400, 12);
+    let o = QuadRemeshOptions {
+        subdivisions: 2,
+        ..opts(400)
+    };
+    let (_, rep) = quad_remesh(&m, &o).expect("remesh");
+    assert_eq!(rep.subdivisions, 1);
+    let (_, one) = quad_remesh(&m, &opts(400)).expect("remesh");
+    assert_eq!(rep.faces, one.faces);
+}
+
 fn on_box_face(p: DVec3, axis: usize, value: f64) -> bool {
     (p[axis] - value).abs() < 1e-9
 }

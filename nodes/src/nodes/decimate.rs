@@ -19,6 +19,7 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::choice("boundary", &["weighted", "locked"], "weighted", "Open boundaries: `weighted` (kept by heavy quadrics) or `locked` (never moved). Default weighted."))
             .param(ParamSpec::float("feature_angle", 0.0, 0.0, 180.0, "Dihedral angle in degrees above which edges are sharp features to preserve; 0 (default) for none."))
             .param(ParamSpec::float("max_normal_angle", 60.0, 1.0, 180.0, "Largest rotation of a face normal a collapse may cause, degrees. Default 60."))
+            .param(ParamSpec::int("subdivisions", 1, 1, 3, "Pure quad meshes only (they are re-meshed into quads at the target): the QuadRemesh `subdivisions` of the new layout. Default 1."))
             .output("mesh", MESH, "The decimated mesh."),
         |ctx, i, p| {
             let mesh = &i.get::<MeshValue>("mesh")?.0;
@@ -27,6 +28,7 @@ pub fn node() -> Arc<dyn NodeType> {
                 boundary: if p.str("boundary") == "locked" { BoundaryMode::Locked } else { BoundaryMode::Weighted(100.0) },
                 feature_angle: (p.f64("feature_angle") > 0.0).then(|| p.f64("feature_angle")),
                 max_normal_angle: p.f64("max_normal_angle"),
+                quad_subdivisions: p.usize("subdivisions") as u32,
                 ..Default::default()
             };
             let (out, rep) = decimate(mesh, &opts).map_err(|e| NodeError::Input(e.to_string()))?;

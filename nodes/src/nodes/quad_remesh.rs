@@ -18,6 +18,7 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::float("adaptive", 0.0, 0.0, 100.0, "Adaptive size 0–100: 0 = uniform quads, 100 = strongly smaller quads where curvature is high. Default 0."))
             .param(ParamSpec::bool("pure_quad", true, "Only quads (true, default); false allows a few triangles (quad-dominant)."))
             .param(ParamSpec::float("crease_angle", 40.0, 0.0, 180.0, "Dihedral angle in degrees above which an edge is a sharp crease to keep. Default 40."))
+            .param(ParamSpec::int("subdivisions", 1, 1, 3, "Splits of the paired layout in pure-quad output: 1 (default) follows fine detail closest; 2 pairs at a quarter of the density and splits twice, leaving about a third of the singular vertices (far fewer NURBS patches in ToNURBS `patches`)."))
             .output("mesh", MESH, "The quad mesh."),
         |ctx, i, p| {
             let opts = QuadRemeshOptions {
@@ -25,6 +26,7 @@ pub fn node() -> Arc<dyn NodeType> {
                 adaptive: p.f64("adaptive"),
                 pure_quad: p.bool("pure_quad"),
                 crease_angle_deg: p.f64("crease_angle"),
+                subdivisions: p.usize("subdivisions") as u32,
                 ..Default::default()
             };
             let (out, r) = quad_remesh(&i.get::<MeshValue>("mesh")?.0, &opts).map_err(|e| NodeError::Input(e.to_string()))?;
@@ -32,7 +34,7 @@ pub fn node() -> Arc<dyn NodeType> {
                 "quad_remesh",
                 serde_json::json!({
                     "faces": r.faces, "quads": r.quads, "triangles": r.triangles, "quad_share": r.quad_share,
-                    "valence4_share": r.valence4_share, "singularities": r.singularities, "method": format!("{:?}", r.method),
+                    "valence4_share": r.valence4_share, "singularities": r.singularities, "method": format!("{:?}", r.method), "subdivisions": r.subdivisions,
                 }),
             );
             Ok(Outputs::new().with("mesh", MeshValue(out)))

@@ -11,7 +11,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("ToNURBS", 4)
+        NodeSpec::new("ToNURBS", 5)
             .name("To NURBS")
             .category("Surface")
             .doc("Quad mesh → B-spline surfaces. `per_face`: one bicubic patch per quad from the Catmull–Clark limit surface (exact where regular, Loop–Schaefer approximation around extraordinary vertices) — what Rhino does. `patches`: the quad layout split at its singularities into rectangular regions, each fitted to `tolerance` — far fewer surfaces and far less data. Reports surface and control-point counts and the deviation from the mesh.")
@@ -59,6 +59,7 @@ pub fn node() -> Arc<dyn NodeType> {
                 serde_json::json!({
                     "mode": p.str("mode"), "quads": rep.quads, "singular_vertices": rep.singular_vertices, "surfaces": rep.surfaces,
                     "control_points": rep.control_points, "max_deviation": rep.max_deviation, "mean_deviation": rep.mean_deviation, "max_boundary_gap": rep.max_boundary_gap,
+                    "surface_to_mesh_max": rep.surface_to_mesh_max, "mesh_to_surface_max": rep.mesh_to_surface_max,
                 }),
             );
             let closed = montedoro_geom::ops::mesh_stats::mesh_stats(mesh).map(|s| s.is_closed).unwrap_or(false);

@@ -3,18 +3,22 @@
 //! 1. **Nodes** are the corners of every region. Each region side is cut at the nodes lying on it into
 //!    *segments* (vertex chains between two nodes); a segment is shared by the (at most two) regions along it,
 //!    also across T-junctions, where one region's side holds several of its neighbours' sides.
-//! 2. Every segment is fitted once: a clamped cubic B-spline through its end nodes, approximating its vertices
-//!    to the tolerance, with the vertices at equally spaced parameters.
+//! 2. Segments are joined into layout lines where the grid runs straight on through a regular vertex, and every
+//!    line is fitted once: a clamped cubic B-spline through its nodes, approximating the polyline (its vertices
+//!    and edge midpoints) to the tolerance, vertex `k` of `n` at `k/n`, knots on the vertex grid.
 //! 3. A region's side curve is its segments joined end to end, segment `[a0, a1]` of a side of `n` quads on the
 //!    parameter interval `[a0/n, a1/n]` (C0 at T-junctions, where the knot is repeated). The u knot vector of the
 //!    surface is the union of its bottom and top curves' knots (both refined to it, which leaves them unchanged),
 //!    the v knot vector that of its left and right curves.
 //! 4. The control net's boundary ring is those four curves; the interior is the least-squares fit to the
-//!    region's vertex grid at parameters `(a/w, b/h)`. With the ring fixed, the normal equations of the interior
-//!    are the Kronecker product of the two directions' Gram matrices, so the fit is two banded solves. A tiny
-//!    ridge towards the Coons patch of the ring keeps under-determined nets (more knots than data) well posed.
-//! 5. Where a vertex deviates more than the tolerance, the spans holding it are halved (in the boundary curves
-//!    too, exactly) and the interior refitted.
+//!    region's mesh on the half grid — vertices, edge midpoints and quad centres (means of their corners) at
+//!    parameters `(a/2w, b/2h)` — so the surface follows the faces and not only their corners. With the ring
+//!    fixed, the normal equations of the interior are the Kronecker product of the two directions' Gram
+//!    matrices, so the fit is two banded solves. A tiny ridge towards the Coons patch of the ring keeps
+//!    under-determined nets well posed.
+//! 5. Where a half-grid point deviates more than the tolerance, the spans holding it are halved (in the
+//!    boundary curves too, exactly; knots stay on vertices) and the interior refitted. Where the mesh's own
+//!    faceting exceeds the tolerance, the result is the least-squares compromise between corners and faces.
 //!
 //! Two neighbours therefore evaluate the same segment curve along their shared boundary: the gap is rounding.
 
@@ -24,7 +28,7 @@ use crate::{FaceCell, PatchInfo};
 use glam::DVec3;
 use montedoro_nurbs::banded::BandedMatrix;
 use montedoro_nurbs::basis::{basis_funs, find_span};
-use montedoro_nurbs::fit::{InterpolationSystem, interpolate_with_params};
+use montedoro_nurbs::fit::interpolate_with_params;
 use montedoro_nurbs::{NurbsCurve, NurbsError, NurbsSurface};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -201,36 +205,32 @@ fn build_lines(
     (lines, seg_line)
 }
 
-/// A clamped cubic through every node of the line (weighted least squares, nodes weighted 1e8) approximating
-/// its other vertices to `tol`, vertex `k` of `n` at `k/n`, interior knots equally spaced on the vertex grid
-/// and at least two vertices apart (denser least-squares knots are ill-conditioned); past that, interpolation
-/// through every vertex (averaging knots `2/n..(n-2)/n`).
+/// A clamped cubic through every node of the line (weighted least squares, nodes weighted 1e8)
+/// approximating the polyline to `tol`, vertex `k` of `n` at `k/n`: the data are the vertices and
+/// the edge midpoints (where the mesh is between them), interior knots equally spaced on the vertex
+/// grid; at most one knot per vertex (the least-squares fit then still has two data per span).
 fn fit_line(topo: &QuadTopology, line: &Line, tol: f64) -> Result<NurbsCurve, NurbsError> {
-    let pts: Vec<DVec3> = line
+    let verts: Vec<DVec3> = line
         .chain
         .iter()
         .map(|&v| topo.positions[v as usize])
         .collect();
-    let n = pts.len() - 1;
-    let params = uniform(n);
+    let n = verts.len() - 1;
     if n < 3 {
-        let c = interpolate_with_params(&pts, &params, n)?;
+        let c = interpolate_with_params(&verts, &uniform(n), n)?;
         return c.elevate_degree(P - n);
     }
-    let mut weight = vec![1.0; n + 1];
+    let pts: Vec<DVec3> = (0..=2 * n)
+        .map(|j| 0.5 * (verts[j / 2] + verts[j.div_ceil(2)]))
+        .collect();
+    let params = uniform(2 * n);
+    let mut weight = vec![1.0; 2 * n + 1];
     for &k in &line.nodes {
-        weight[k] = 1e8;
+        weight[2 * k] = 1e8;
     }
     // At least as many control points as nodes, or the nodes cannot all be met.
-    let mut spans = line.nodes.len().saturating_sub(P).max(1);
+    let mut spans = line.nodes.len().saturating_sub(P).max(1).min(n);
     loop {
-        if 2 * spans > n {
-            let mut knots = vec![0.0; P + 1];
-            knots.extend((2..=n - 2).map(|i| i as f64 / n as f64));
-            knots.extend([1.0; P + 1]);
-            let cps = InterpolationSystem::new(&params, P, &knots)?.solve(&pts);
-            return NurbsCurve::new(P, knots, cps, None);
-        }
         let mut knots = vec![0.0; P + 1];
         knots.extend((1..spans).map(|j| ((j * n) as f64 / spans as f64).round() / n as f64));
         knots.extend([1.0; P + 1]);
@@ -249,16 +249,58 @@ fn fit_line(topo: &QuadTopology, line: &Line, tol: f64) -> Result<NurbsCurve, Nu
         a.factor()?;
         a.solve_in_place(&mut b);
         let curve = NurbsCurve::new(P, knots, b, None)?;
+        let forward = runs_forward(&curve, &verts);
+        if spans == n {
+            // Where even a knot per vertex leaves a loop (very uneven edges on a tight bend), the
+            // polyline itself, C0 at every vertex, is the line.
+            return if forward {
+                Ok(curve)
+            } else {
+                polyline_curve(&verts)
+            };
+        }
         // Nodes are shared with the crossing lines: they must be met to rounding, the rest to `tol`.
-        let nodes_met = line
-            .nodes
-            .iter()
-            .all(|&k| curve.point(params[k]).distance(pts[k]) <= 1e-9 * (1.0 + pts[k].length()));
-        if nodes_met && (0..=n).all(|k| curve.point(params[k]).distance(pts[k]) <= tol) {
+        let nodes_met = line.nodes.iter().all(|&k| {
+            curve.point(params[2 * k]).distance(verts[k]) <= 1e-9 * (1.0 + verts[k].length())
+        });
+        if forward
+            && nodes_met
+            && (0..=2 * n).all(|j| curve.point(params[j]).distance(pts[j]) <= tol)
+        {
             return Ok(curve);
         }
-        spans += spans.div_ceil(2);
+        spans = (spans + spans.div_ceil(2)).min(n);
     }
+}
+
+/// True when the curve (vertex `k` of `n` at `k/n`) runs along every edge of the polyline: its
+/// tangent never turns against an edge's direction. A fit through very uneven edges on a tight
+/// bend can overshoot and loop back there, and the patches bounded by it fold.
+fn runs_forward(c: &NurbsCurve, verts: &[DVec3]) -> bool {
+    let n = verts.len() - 1;
+    (0..n).all(|k| {
+        let chord = verts[k + 1] - verts[k];
+        [1e-9, 0.25, 0.5, 0.75, 1.0 - 1e-9]
+            .iter()
+            .all(|s| c.derivatives((k as f64 + s) / n as f64, 1)[1].dot(chord) > 0.0)
+    })
+}
+
+/// The polyline as a clamped cubic: every edge a straight segment, vertex `k` of `n` at `k/n`
+/// (triple knots at the vertices).
+fn polyline_curve(verts: &[DVec3]) -> Result<NurbsCurve, NurbsError> {
+    let n = verts.len() - 1;
+    let mut knots = vec![0.0; P + 1];
+    let mut cps = vec![verts[0]];
+    for k in 0..n {
+        let (a, b) = (verts[k], verts[k + 1]);
+        cps.extend([a + (b - a) / 3.0, a + 2.0 * (b - a) / 3.0, b]);
+        if k + 1 < n {
+            knots.extend([(k + 1) as f64 / n as f64; P]);
+        }
+    }
+    knots.extend([1.0; P + 1]);
+    NurbsCurve::new(P, knots, cps, None)
 }
 
 impl Boundaries {
@@ -571,6 +613,23 @@ pub fn fit_region(
     let su: Vec<f64> = (0..cu).map(|a| a as f64 / r.w as f64).collect();
     let sv: Vec<f64> = (0..cv).map(|b| b as f64 / r.h as f64).collect();
     let data: Vec<DVec3> = r.grid.iter().map(|&v| topo.positions[v as usize]).collect();
+    // The fit sees the mesh on the half grid: vertices (even indices), edge midpoints and quad
+    // centres (the means of their corners, where the flat mesh is), so the surface follows the
+    // faces and not only their corners.
+    let (hu, hv) = (2 * cu - 1, 2 * cv - 1);
+    let half: Vec<DVec3> = (0..hu * hv)
+        .map(|i| {
+            let (a, b) = (i / hv, i % hv);
+            let (a0, b0) = (a / 2, b / 2);
+            let (a1, b1) = (a0 + a % 2, b0 + b % 2);
+            0.25 * (data[a0 * cv + b0]
+                + data[a1 * cv + b0]
+                + data[a0 * cv + b1]
+                + data[a1 * cv + b1])
+        })
+        .collect();
+    let hsu: Vec<f64> = (0..hu).map(|a| a as f64 / (2 * r.w) as f64).collect();
+    let hsv: Vec<f64> = (0..hv).map(|b| b as f64 / (2 * r.h) as f64).collect();
     let mut ku = union_knots(bottom.knots(), top.knots());
     let mut kv = union_knots(left.knots(), right.knots());
     let mut best: Option<(f64, NurbsSurface)> = None;
@@ -581,20 +640,22 @@ pub fn fit_region(
         right = refined(&right, &kv)?;
         let (nu, nv) = (bottom.control_points().len(), left.control_points().len());
         let net = solve_interior(
-            &data,
-            (cu, cv),
-            (&su, &sv),
+            &half,
+            (hu, hv),
+            (&hsu, &hsv),
             (&ku, &kv),
             [&bottom, &top, &left, &right],
         )?;
         let surface = NurbsSurface::new(P, P, ku.clone(), kv.clone(), net, nu, nv, None).ok()?;
-        // Deviations at the data; spans holding a vertex beyond the tolerance are halved.
-        let mut bad_u = vec![false; cu];
-        let mut bad_v = vec![false; cv];
+        // Deviations on the half grid; spans holding a point beyond the tolerance are halved. Where
+        // the mesh's own faceting (corners against face centres) exceeds the tolerance, the fit
+        // ends as the least-squares compromise between them.
+        let mut bad_u = vec![false; hu];
+        let mut bad_v = vec![false; hv];
         let mut max = 0.0f64;
-        for a in 0..cu {
-            for b in 0..cv {
-                let d = surface.point(su[a], sv[b]).distance(data[a * cv + b]);
+        for a in 0..hu {
+            for b in 0..hv {
+                let d = surface.point(hsu[a], hsv[b]).distance(half[a * hv + b]);
                 max = max.max(d);
                 if d > tol {
                     bad_u[a] = true;
@@ -643,23 +704,26 @@ pub fn fit_region(
     Some((surface, info, cells))
 }
 
-/// Grid-aligned midpoints (`k/n`) of the knot spans holding a flagged parameter `a/n`.
+/// Grid-aligned midpoints (`k/n`) of the knot spans holding a flagged point of the half grid
+/// (`bad[x]` stands for the parameter `x / 2n`: vertices at even `x`, cell centres at odd `x`).
 fn split_spans(knots: &[f64], n: usize, bad: &[bool]) -> Vec<f64> {
+    // Knots in half-grid units (they sit on vertices, so they are even).
     let mut bp: Vec<usize> = knots
         .iter()
-        .map(|&k| (k * n as f64).round() as usize)
+        .map(|&k| 2 * (k * n as f64).round() as usize)
         .collect();
     bp.dedup();
     let mut out: Vec<f64> = Vec::new();
-    for a in (0..bad.len()).filter(|&a| bad[a]) {
-        let s = bp.partition_point(|&k| k <= a).clamp(1, bp.len() - 1);
+    for x in (0..bad.len()).filter(|&x| bad[x]) {
+        let s = bp.partition_point(|&k| k <= x).clamp(1, bp.len() - 1);
         let (k0, k1) = (bp[s - 1], bp[s]);
         // A flagged vertex on a knot marks the spans on both sides.
         for (lo, hi) in [
             (k0, k1),
-            (if s >= 2 && a == k0 { bp[s - 2] } else { k0 }, k0),
+            (if s >= 2 && x == k0 { bp[s - 2] } else { k0 }, k0),
         ] {
-            // Knots stay two or more vertices apart (see `fit_segment`).
+            let (lo, hi) = (lo / 2, hi / 2);
+            // Knots stay two or more vertices apart (denser ones let the net swing).
             if hi >= lo + 4 {
                 out.push(((lo + hi) / 2) as f64 / n as f64);
             }
@@ -782,6 +846,42 @@ mod tests {
             vec![0.0, 0.0, 0.0, 0.0, 0.25, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0]
         );
         assert_eq!(missing_knots(&b, &u), vec![0.5, 0.5]);
+    }
+}
+
+#[cfg(test)]
+mod line_tests {
+    use super::*;
+
+    #[test]
+    fn the_polyline_curve_is_the_polyline_and_runs_forward() {
+        let verts = [
+            DVec3::ZERO,
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.05, 0.02, 0.0),
+            DVec3::new(1.1, 1.0, 0.0),
+        ];
+        let c = polyline_curve(&verts).expect("curve");
+        for (k, v) in verts.iter().enumerate() {
+            assert!(c.point(k as f64 / 3.0).distance(*v) < 1e-12);
+        }
+        // Halfway along the second edge, on the chord.
+        assert!(c.point(1.5 / 3.0).distance(0.5 * (verts[1] + verts[2])) < 1e-12);
+        assert!(runs_forward(&c, &verts));
+    }
+
+    #[test]
+    fn a_curve_that_overshoots_a_short_edge_does_not_run_forward() {
+        // A short edge between two long ones, fitted as one smooth cubic with uniform parameters:
+        // the curve overshoots the middle edge and comes back.
+        let verts = [
+            DVec3::ZERO,
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.01, 0.0, 0.0),
+            DVec3::new(1.01, 1.0, 0.0),
+        ];
+        let c = interpolate_with_params(&verts, &uniform(3), 3).expect("curve");
+        assert!(!runs_forward(&c, &verts));
     }
 }
 

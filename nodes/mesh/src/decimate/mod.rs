@@ -75,6 +75,9 @@ pub struct DecimateOptions {
     /// Interpolate per-vertex normals and colours along collapsed edges (otherwise the
     /// surviving vertex keeps its own). Default true.
     pub preserve_attributes: bool,
+    /// Pure quad input only: the [`crate::quadremesh::QuadRemeshOptions::subdivisions`] of the
+    /// quad layout it is re-meshed into. Default 1.
+    pub quad_subdivisions: u32,
 }
 
 impl Default for DecimateOptions {
@@ -88,6 +91,7 @@ impl Default for DecimateOptions {
             min_quality: 0.05,
             area_weighted: false,
             preserve_attributes: true,
+            quad_subdivisions: 1,
         }
     }
 }

@@ -37,6 +37,7 @@ pub(crate) fn decimate_quads(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, Deci
     let qopts = QuadRemeshOptions {
         target_faces: target.max(6),
         pure_quad: true,
+        subdivisions: opts.quad_subdivisions,
         ..Default::default()
     };
     let Ok((out, _)) = quad_remesh(mesh, &qopts) else {

@@ -22,7 +22,10 @@
 //!    short diagonal then bring valences towards 4 (Tarini et al. 2010) and adjacent left-over
 //!    triangles are merged. With `pure_quad` every face is then split
 //!    once, Catmull–Clark style (a quad into four, a left-over triangle into three), so the
-//!    output is 100 % quads; otherwise the paired mesh is the quad-dominant output. The working
+//!    output is 100 % quads; otherwise the paired mesh is the quad-dominant output. With
+//!    `subdivisions: 2` the pairing runs at a quarter of that density and the split is done
+//!    twice (projected and relaxed in between): splits add no singular vertex, so the output
+//!    has about a third of them, in a coarser layout. The working
 //!    density is recalibrated until the final count is within [`FACE_COUNT_TOLERANCE`] of the
 //!    target (the closest of at most six rounds is kept; thin-part caps hold, so a target too
 //!    small for the thin parts gives more faces).
@@ -85,7 +88,15 @@ pub struct QuadRemeshOptions {
     pub lattice_remesh: bool,
     /// Seed of the field's initial direction where nothing else fixes it. Default 0.
     pub seed: u64,
+    /// Catmull–Clark-style splits of the paired quad layout for pure-quad output, 1 to
+    /// [`MAX_SUBDIVISIONS`]. Default 1. With 2, the layout is paired at a quarter of the density
+    /// and split twice: about a third of the singular vertices (fewer, larger NURBS patches in
+    /// ToNURBS), at the price of quads that follow fine detail less closely.
+    pub subdivisions: u32,
 }
+
+/// Largest [`QuadRemeshOptions::subdivisions`].
+pub const MAX_SUBDIVISIONS: u32 = 3;
 
 impl Default for QuadRemeshOptions {
     fn default() -> Self {
@@ -100,6 +111,7 @@ impl Default for QuadRemeshOptions {
             valence_passes: 4,
             lattice_remesh: true,
             seed: 0,
+            subdivisions: 1,
         }
     }
 }
@@ -158,6 +170,9 @@ pub struct QuadRemeshReport {
     pub calibration_rounds: usize,
     /// Extraction method.
     pub method: Method,
+    /// Splits of the paired layout that were used (fewer than asked when thin parts would have
+    /// pushed the count past the target; 0 for quad-dominant output).
+    pub subdivisions: u32,
     /// Time per phase.
     pub times: PhaseTimes,
 }
@@ -791,8 +806,14 @@ pub fn quad_remesh(
         return Err(QuadRemeshError::ZeroArea);
     }
     let target = opts.target_faces as f64;
-    // Working triangles per output face: pure quad ≈ 2N + unpaired; dominant ≈ N/2 + unpaired/2.
-    let per_face = if opts.pure_quad { 1.0 / 2.05 } else { 1.98 };
+    // Working triangles per output face: pure quad ≈ 1/2 per quad of the paired layout, which
+    // each split multiplies by 4; quad dominant ≈ 2 (plus the unpaired ones).
+    let levels = opts.subdivisions.clamp(1, MAX_SUBDIVISIONS);
+    let per_face = if opts.pure_quad {
+        1.0 / (2.05 * 4f64.powi(levels as i32 - 1))
+    } else {
+        1.98
+    };
     let n_work = (target * per_face).max(4.0);
     // Square lattice: two triangles per square of side L; equilateral: √3/4 L² per triangle.
     let base = if opts.lattice_remesh {
@@ -888,7 +909,11 @@ pub fn quad_remesh(
         polys.retain(|f| !f.is_empty());
         let q = polys.iter().filter(|f| f.len() == 4).count();
         let t = polys.len() - q;
-        let predicted = if opts.pure_quad { 4 * q + 3 * t } else { q + t } as f64;
+        let predicted = if opts.pure_quad {
+            (4 * q + 3 * t) * 4usize.pow(levels - 1)
+        } else {
+            q + t
+        } as f64;
         times.extract += t3.elapsed().as_secs_f64();
         let off = predicted / target;
         if best
@@ -920,15 +945,37 @@ pub fn quad_remesh(
         pos,
         mut polys,
         unpaired,
-        ..
+        off,
     }) = result
     else {
         unreachable!("the last round is always kept")
     };
+    // Thin parts hold their working edge whatever the calibration does, and every split makes
+    // four quads of each: when they push a coarser layout past the target, one split fewer
+    // meets it.
+    if levels > 1 && off > 1.0 + FACE_COUNT_TOLERANCE {
+        let fewer = QuadRemeshOptions {
+            subdivisions: levels - 1,
+            ..opts.clone()
+        };
+        return quad_remesh(mesh, &fewer);
+    }
     let t3 = Instant::now();
     let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
     let mut poly = if opts.pure_quad {
-        split_all(&pos, &polys, &class, &feat)
+        let mut poly = split_all(&pos, &polys, &class, &feat);
+        // Further splits start from the projected, lightly relaxed level before.
+        for _ in 1..levels {
+            let surface = Surface {
+                bvh: &bvh,
+                tri_size: &tri_size,
+            };
+            project_split(&mut poly, &surface);
+            relax_polys(&mut poly, &surface, 1);
+            let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
+            poly = split_all(&poly.pos, &faces, &poly.class, &poly.feat);
+        }
+        poly
     } else {
         let mut faces = Faces::with_capacity(polys.len(), 4);
         for f in &polys {
@@ -951,6 +998,25 @@ pub fn quad_remesh(
     // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
     // the plain closest point could be on the far side (the ring then folds flat); such a point
     // stays where it is and the relaxation brings it to the surface.
+    project_split(&mut poly, &surface);
+    relax_polys(&mut poly, &surface, opts.relax_iterations);
+    untangle(&mut poly, &surface);
+    times.relax = t4.elapsed().as_secs_f64();
+
+    let out = Mesh {
+        origin: mesh.origin,
+        positions: poly.pos,
+        faces: poly.faces,
+        ..Default::default()
+    };
+    let mut report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
+    report.subdivisions = if opts.pure_quad { levels } else { 0 };
+    Ok((out, report))
+}
+
+/// Projects split points onto the input, each to the sheet that faces like its faces; a point
+/// whose move would flip a face stays.
+fn project_split(poly: &mut Poly, surface: &Surface<'_>) {
     let normals = vertex_normal_sums(&poly.pos, &poly.faces);
     let projected: Vec<DVec3> = poly
         .pos
@@ -971,18 +1037,6 @@ pub fn quad_remesh(
     for v in flipped {
         poly.pos[v as usize] = before[v as usize];
     }
-    relax_polys(&mut poly, &surface, opts.relax_iterations);
-    untangle(&mut poly, &surface);
-    times.relax = t4.elapsed().as_secs_f64();
-
-    let out = Mesh {
-        origin: mesh.origin,
-        positions: poly.pos,
-        faces: poly.faces,
-        ..Default::default()
-    };
-    let report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
-    Ok((out, report))
 }
 
 fn summarize(
@@ -1050,6 +1104,7 @@ fn summarize(
         } else {
             Method::Paired
         },
+        subdivisions: 0,
         times,
     }
 }
