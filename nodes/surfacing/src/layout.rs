@@ -2,7 +2,8 @@
 //! traced from every singular vertex in lock step until they reach another line, a singularity or the boundary;
 //! the cells between lines are rectangles. Cells that are not discs (a torus or cylinder without singularities)
 //! get extra lines through one of their vertices, cells touching themselves are halved, and, optionally,
-//! neighbouring rectangles sharing a whole side are merged while the union stays a rectangle.
+//! neighbouring rectangles sharing a whole side are merged while the union stays a rectangle. Sharp creases
+//! (quads meeting at more than [`CREASE_ANGLE_DEG`]) are region boundaries like the mesh boundary.
 //! Everything runs in index order, so the result depends only on the mesh.
 
 use crate::topology::{NONE, QuadTopology, face, next};
@@ -30,6 +31,29 @@ struct State<'a> {
     topo: &'a QuadTopology,
     cut: Vec<bool>,
     on_line: Vec<bool>,
+    /// Half-edges on a sharp crease: always region boundaries, never merged across.
+    crease: Vec<bool>,
+}
+
+/// Dihedral angle (degrees) between neighbouring quads above which their edge is a sharp crease:
+/// a smooth B-spline across it would overshoot and fold. QuadRemesh keeps creases above 40° as
+/// edge chains by default.
+pub const CREASE_ANGLE_DEG: f64 = 40.0;
+
+/// Half-edges whose two quads meet at more than [`CREASE_ANGLE_DEG`].
+pub fn crease_half_edges(topo: &QuadTopology) -> Vec<bool> {
+    let cos = CREASE_ANGLE_DEG.to_radians().cos();
+    (0..topo.twin.len() as u32)
+        .map(|h| {
+            topo.twin_of(h).is_some_and(|t| {
+                let (a, b) = (quad_normal(topo, face(h)), quad_normal(topo, face(t)));
+                match (a.try_normalize(), b.try_normalize()) {
+                    (Some(a), Some(b)) => a.dot(b) < cos,
+                    _ => false,
+                }
+            })
+        })
+        .collect()
 }
 
 enum Param {
@@ -42,11 +66,12 @@ enum Param {
 impl<'a> State<'a> {
     fn new(topo: &'a QuadTopology) -> Self {
         let nh = topo.twin.len();
+        let crease = crease_half_edges(topo);
         let mut cut = vec![false; nh];
         for (h, c) in cut.iter_mut().enumerate() {
-            *c = topo.twin[h] == NONE;
+            *c = topo.twin[h] == NONE || crease[h];
         }
-        let on_line = (0..topo.positions.len() as u32)
+        let mut on_line: Vec<bool> = (0..topo.positions.len() as u32)
             .map(|v| {
                 topo.is_singular(v)
                     || !matches!(
@@ -55,7 +80,16 @@ impl<'a> State<'a> {
                     )
             })
             .collect();
-        Self { topo, cut, on_line }
+        for h in (0..nh as u32).filter(|&h| crease[h as usize]) {
+            on_line[topo.origin(h) as usize] = true;
+            on_line[topo.dest(h) as usize] = true;
+        }
+        Self {
+            topo,
+            cut,
+            on_line,
+            crease,
+        }
     }
 
     fn set_cut(&mut self, h: u32) {
@@ -372,7 +406,8 @@ fn merge_regions(st: &mut State, regions: &mut Vec<Region>) {
                         }
                     }
                 }
-                let Some(b) = nb.filter(|_| ok) else {
+                let Some(b) = nb.filter(|_| ok && !edges.iter().any(|&h| st.crease[h as usize]))
+                else {
                     continue;
                 };
                 let rb = &regions[b as usize];

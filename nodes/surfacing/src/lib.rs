@@ -5,8 +5,9 @@
 //!   Catmull–Clark limit surface, ACC geometry patches around extraordinary vertices, shared boundary curves
 //!   identical between neighbours;
 //! - [`ToNurbsMode::Patches`]: the quad layout is cut along the grid lines traced from its singularities into
-//!   rectangular regions ([`layout`]), and each region's vertex grid is fitted by one bicubic B-spline surface to
-//!   the tolerance ([`patches`]).
+//!   rectangular regions ([`layout`]; sharp creases are region boundaries too), and each region's mesh (its
+//!   vertices, edge midpoints and quad centres) is fitted by one bicubic B-spline surface to the tolerance
+//!   ([`patches`], [`watertight`]).
 //!
 //! Every result carries a [`ToNurbsReport`]: surface and control point counts, deviations between the surfaces
 //! and the mesh in both directions ([`deviation`]), and timings. Surfaces are in the mesh's local frame
@@ -44,9 +45,10 @@ pub enum ToNurbsMode {
 pub struct ToNurbsOptions {
     /// Conversion mode. Default [`ToNurbsMode::Patches`].
     pub mode: ToNurbsMode,
-    /// Patches mode: largest deviation of a fitted surface from the region's mesh vertices, metres (neighbours
-    /// share their boundary curves exactly, so there is no gap to budget for). Default 0.001 (1 mm); range: finite,
-    /// > 0.
+    /// Patches mode: largest deviation of a fitted surface from the region's mesh (its vertices, edge midpoints
+    /// and quad centres), metres; where the mesh's own faceting exceeds it, the fit is the least-squares
+    /// compromise between corners and faces (neighbours share their boundary curves exactly, so there is no gap
+    /// to budget for). Default 0.001 (1 mm); range: finite, > 0.
     pub tolerance: f64,
     /// Patches mode: merge neighbouring rectangles that share a whole side into one when the result is still a
     /// rectangle. Default true.

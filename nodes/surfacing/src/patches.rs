@@ -22,12 +22,70 @@ pub fn fit_regions(
     regions: &[Region],
     tol: f64,
 ) -> Result<Conversion, ToNurbsError> {
-    let bounds = crate::watertight::Boundaries::new(topo, regions, tol);
-    let fitted: Vec<Option<Fitted>> = regions
-        .par_iter()
-        .enumerate()
-        .map(|(ri, r)| crate::watertight::fit_region(topo, r, ri, &bounds, tol).map(|x| vec![x]))
+    let mut bounds = crate::watertight::Boundaries::new(topo, regions, tol);
+    let fit = |bounds: &crate::watertight::Boundaries, ri: usize| {
+        crate::watertight::fit_region(topo, &regions[ri], ri, bounds, tol, true)
+    };
+    let mut fitted: Vec<Option<crate::watertight::FittedRegion>> = (0..regions.len())
+        .into_par_iter()
+        .map(|ri| fit(&bounds, ri))
         .collect();
+    // A patch that folds (its surface turns against its quads, where squashed or near-degenerate
+    // quads meet a smooth side) gets straight sides: its lines become polylines, and every patch
+    // along them is refitted, so neighbours still share their curves exactly.
+    let mut straight = vec![false; bounds.line_count()];
+    for _ in 0..2 {
+        let lines: Vec<usize> = (0..regions.len())
+            .filter(|&ri| {
+                fitted[ri]
+                    .as_ref()
+                    .is_some_and(|f| crate::watertight::folds(topo, f))
+            })
+            .flat_map(|ri| bounds.lines_of(ri))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .filter(|&li| !straight[li])
+            .collect();
+        if lines.is_empty() {
+            break;
+        }
+        bounds.straighten(topo, &lines);
+        for &li in &lines {
+            straight[li] = true;
+        }
+        let redo: Vec<usize> = (0..regions.len())
+            .filter(|&ri| {
+                bounds
+                    .lines_of(ri)
+                    .iter()
+                    .any(|li| lines.binary_search(li).is_ok())
+            })
+            .collect();
+        let refits: Vec<(usize, Option<crate::watertight::FittedRegion>)> =
+            redo.par_iter().map(|&ri| (ri, fit(&bounds, ri))).collect();
+        for (ri, f) in refits {
+            fitted[ri] = f;
+        }
+    }
+    // Still folding inside straight sides: the Coons patch of its boundary.
+    let coons: Vec<(usize, Option<crate::watertight::FittedRegion>)> = (0..regions.len())
+        .into_par_iter()
+        .filter(|&ri| {
+            fitted[ri]
+                .as_ref()
+                .is_some_and(|f| crate::watertight::folds(topo, f))
+        })
+        .map(|ri| {
+            let c = crate::watertight::fit_region(topo, &regions[ri], ri, &bounds, tol, false);
+            (ri, c)
+        })
+        .collect();
+    for (ri, c) in coons {
+        if c.is_some() {
+            fitted[ri] = c;
+        }
+    }
+    let fitted: Vec<Option<Fitted>> = fitted.into_iter().map(|f| f.map(|x| vec![x])).collect();
     // Per-face fallback data, computed only when needed.
     let need_fallback = fitted.iter().any(Option::is_none);
     let fallback = need_fallback.then(|| {

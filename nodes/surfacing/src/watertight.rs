@@ -79,6 +79,8 @@ pub struct Boundaries {
     seg_line: Vec<SegOnLine>,
     /// Side vertex chains per region (vertices identified by position).
     chains: Vec<[Vec<u32>; 4]>,
+    /// The lines' vertex chains.
+    lines: Vec<Vec<u32>>,
 }
 
 /// A segment's place on its line: line index, vertex index range `[k0, k1]` on the line (`k0 < k1`), the line's
@@ -106,6 +108,16 @@ fn build_lines(
     canon: &[u32],
     segs: &[Vec<u32>],
 ) -> (Vec<Line>, Vec<SegOnLine>) {
+    // A line along a crease runs on; one that crosses it stops there (it would round the corner).
+    let crease = crate::layout::crease_half_edges(topo);
+    let mut crease_edge: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    let mut on_crease = vec![false; topo.positions.len()];
+    for h in (0..crease.len() as u32).filter(|&h| crease[h as usize]) {
+        let (a, b) = (canon[topo.origin(h) as usize], canon[topo.dest(h) as usize]);
+        crease_edge.insert((a.min(b), a.max(b)));
+        on_crease[a as usize] = true;
+        on_crease[b as usize] = true;
+    }
     // Segment by its first edge, in either direction: (a, b) -> (segment, runs forward from a).
     let mut by_edge: HashMap<(u32, u32), (usize, bool)> = HashMap::new();
     for (si, c) in segs.iter().enumerate() {
@@ -114,7 +126,9 @@ fn build_lines(
         by_edge.insert((c[n - 1], c[n - 2]), (si, false));
     }
     let straight_on = |u: u32, v: u32| -> Option<u32> {
-        if !topo.is_regular_interior(v) {
+        if !topo.is_regular_interior(v)
+            || (on_crease[v as usize] && !crease_edge.contains(&(u.min(v), u.max(v))))
+        {
             return None;
         }
         let ring = topo.ring(v);
@@ -401,6 +415,37 @@ impl Boundaries {
             curves,
             seg_line,
             chains,
+            lines: lines.into_iter().map(|l| l.chain).collect(),
+        }
+    }
+
+    /// Number of layout lines.
+    pub fn line_count(&self) -> usize {
+        self.lines.len()
+    }
+
+    /// The lines along the sides of region `ri`.
+    pub fn lines_of(&self, ri: usize) -> Vec<usize> {
+        let mut out: Vec<usize> = self.uses[ri]
+            .iter()
+            .flatten()
+            .filter_map(|u| self.seg_line.get(u.seg).map(|sl| sl.line))
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Replaces the curves of `lines` by their polylines (straight edges, C0 at every vertex): the
+    /// patches along a smooth line that folds them (squashed quads at a corner, a near-degenerate
+    /// quad) are then refitted inside straight edges. Every patch on such a line must be refitted.
+    pub fn straighten(&mut self, topo: &QuadTopology, lines: &[usize]) {
+        for &li in lines {
+            let verts: Vec<DVec3> = self.lines[li]
+                .iter()
+                .map(|&v| topo.positions[v as usize])
+                .collect();
+            self.curves[li] = polyline_curve(&verts).ok();
         }
     }
 
@@ -600,13 +645,15 @@ fn greville(knots: &[f64], count: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Fits region `ri` with its boundary fixed to the shared curves; `None` when a fit is impossible.
+/// Fits region `ri` with its boundary fixed to the shared curves; `None` when a fit is impossible. Without
+/// `fit_interior` the interior is the Coons patch of the boundary (the last resort of a patch that folds).
 pub fn fit_region(
     topo: &QuadTopology,
     r: &Region,
     ri: usize,
     bounds: &Boundaries,
     tol: f64,
+    fit_interior: bool,
 ) -> Option<FittedRegion> {
     let [mut bottom, mut top, mut left, mut right] = bounds.sides(ri, &topo.positions)?;
     let (cu, cv) = (r.w as usize + 1, r.h as usize + 1);
@@ -640,6 +687,7 @@ pub fn fit_region(
         right = refined(&right, &kv)?;
         let (nu, nv) = (bottom.control_points().len(), left.control_points().len());
         let net = solve_interior(
+            fit_interior,
             &half,
             (hu, hv),
             (&hsu, &hsv),
@@ -704,6 +752,35 @@ pub fn fit_region(
     Some((surface, info, cells))
 }
 
+/// True when the surface of a fitted region turns against its quads somewhere: the surface normal at
+/// points inside a cell points against that quad's normal (the side is taken from the whole region).
+pub fn folds(topo: &QuadTopology, fitted: &FittedRegion) -> bool {
+    let (surface, _, cells) = fitted;
+    let mut dots = Vec::with_capacity(cells.len() * 9);
+    let mut sum = 0.0;
+    for (f, c) in cells {
+        let q = topo.quads[*f as usize];
+        let p = |k: usize| topo.positions[q[k] as usize];
+        let Some(qn) = (p(2) - p(0)).cross(p(3) - p(1)).try_normalize() else {
+            continue;
+        };
+        for a in [0.1, 0.5, 0.9] {
+            for b in [0.1, 0.5, 0.9] {
+                let (u, v) = (
+                    c.u[0] + a * (c.u[1] - c.u[0]),
+                    c.v[0] + b * (c.v[1] - c.v[0]),
+                );
+                if let Some(n) = surface.normal(u, v) {
+                    let d = n.dot(qn);
+                    sum += d;
+                    dots.push(d);
+                }
+            }
+        }
+    }
+    dots.iter().any(|&d| d * sum < 0.0)
+}
+
 /// Grid-aligned midpoints (`k/n`) of the knot spans holding a flagged point of the half grid
 /// (`bad[x]` stands for the parameter `x / 2n`: vertices at even `x`, cell centres at odd `x`).
 fn split_spans(knots: &[f64], n: usize, bad: &[bool]) -> Vec<f64> {
@@ -736,6 +813,7 @@ fn split_spans(knots: &[f64], n: usize, bad: &[bool]) -> Vec<f64> {
 
 /// Control net with the ring from the four curves and the interior fitted to the data.
 fn solve_interior(
+    fit: bool,
     data: &[DVec3],
     (cu, cv): (usize, usize),
     (su, sv): (&[f64], &[f64]),
@@ -773,6 +851,9 @@ fn solve_interior(
     for j in 0..nv {
         net[j] = l[j];
         net[(nu - 1) * nv + j] = rr[j];
+    }
+    if !fit {
+        return Some(net);
     }
     let ru = basis_rows(ku, nu, su);
     let rv = basis_rows(kv, nv, sv);

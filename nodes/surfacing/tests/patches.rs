@@ -27,6 +27,30 @@ fn check_cells(mesh: &Mesh, r: &NurbsResult) {
         }
     }
     assert!(seen.iter().all(|&c| c == 1));
+    // No surface turns against its quads: inside every cell the surface normal keeps one side of
+    // the quad's normal, the same side for all cells of a surface.
+    let mut side = vec![0.0f64; r.surfaces.len()];
+    let mut dots: Vec<(usize, f64)> = Vec::new();
+    for (f, c) in r.face_cells.iter().enumerate() {
+        let q = mesh.faces.face(f);
+        let p = |k: usize| mesh.positions[q[k] as usize];
+        let qn = (p(2) - p(0)).cross(p(3) - p(1)).normalize();
+        let s = &r.surfaces[c.surface as usize];
+        for a in [0.1, 0.5, 0.9] {
+            for b in [0.1, 0.5, 0.9] {
+                let n = s
+                    .normal(
+                        c.u[0] + a * (c.u[1] - c.u[0]),
+                        c.v[0] + b * (c.v[1] - c.v[0]),
+                    )
+                    .expect("normal");
+                side[c.surface as usize] += n.dot(qn);
+                dots.push((c.surface as usize, n.dot(qn)));
+            }
+        }
+    }
+    let folded = dots.iter().filter(|&&(s, d)| d * side[s] <= 0.0).count();
+    assert_eq!(folded, 0, "samples where a surface turns against its quad");
     assert!(
         r.face_cells
             .iter()

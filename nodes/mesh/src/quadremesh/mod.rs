@@ -646,7 +646,7 @@ fn surface_normal_near(bvh: &TriangleBvh, c: DVec3, r: f64) -> DVec3 {
 }
 
 /// Faces whose normal opposes the input surface beneath them, and quads with a corner whose
-/// Jacobian (the cross product of its two sides, against the surface normal) is not positive:
+/// Jacobian (the cross product of its two sides, against the surface normal or the quad's own) is not positive:
 /// bow-ties and darts, which shell solvers reject and which make the mesh cross itself.
 fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
     let faces: Vec<&[u32]> = poly.faces.iter().collect();
@@ -667,7 +667,10 @@ fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
                     let p = poly.pos[f[i] as usize];
                     let next = poly.pos[f[(i + 1) % k] as usize] - p;
                     let prev = poly.pos[f[(i + k - 1) % k] as usize] - p;
-                    next.cross(prev).dot(ns) <= 0.0
+                    // Against the surface, and against the quad's own normal: at a crease the
+                    // surface normal is the mean of both sides and misses a dart there.
+                    let j = next.cross(prev);
+                    j.dot(ns) <= 0.0 || j.dot(n) <= 0.0
                 });
             (n.dot(ns) <= 0.0 || bad_corner).then_some(fi)
         })
@@ -844,6 +847,9 @@ pub fn quad_remesh(
     times.prepare = t0.elapsed().as_secs_f64();
 
     let mut rounds = 0;
+    // Calibration: the log of the size scale applied so far, and the last (log scale, log off).
+    let mut scale_log = 0.0f64;
+    let mut last: Option<(f64, f64)> = None;
     const MAX_ROUNDS: usize = 6;
     let mut best: Option<Round> = None;
     let result = loop {
@@ -931,7 +937,20 @@ pub fn quad_remesh(
         if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.8 || rounds >= MAX_ROUNDS {
             break best.take();
         }
-        let ratio = off.sqrt().clamp(0.5, 2.0);
+        // Count ∝ size⁻² where nothing is capped; capped thin parts respond less, so while the
+        // count is far off, the measured response (a secant in log–log) sets the step. Near the
+        // target the count's own scatter (a few per cent) would make the secant wander.
+        let slope = match last {
+            Some((log_scale, log_off))
+                if (scale_log - log_scale).abs() > 1e-9 && off.ln().abs() > 0.05 =>
+            {
+                ((off.ln() - log_off) / (scale_log - log_scale)).clamp(-2.0, -0.5)
+            }
+            _ => -2.0,
+        };
+        last = Some((scale_log, off.ln()));
+        let ratio = (-off.ln() / slope).exp().clamp(0.5, 2.0);
+        scale_log += ratio.ln();
         for s in work.size.iter_mut() {
             *s *= ratio;
         }
