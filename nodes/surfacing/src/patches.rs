@@ -1,7 +1,7 @@
 //! Patches mode: every rectangle of the layout ([`crate::layout`]) becomes one bicubic B-spline surface fitted to
-//! its grid of mesh vertices with its boundary fixed to curves shared with its neighbours
-//! ([`crate::watertight`]), so the patches meet exactly. A region whose fit fails (degenerate points) falls back
-//! to per-face Catmull–Clark patches for its quads.
+//! its part of the mesh with its boundary fixed to curves shared with its neighbours ([`crate::watertight`]), so
+//! the patches meet exactly. A patch that folds gets straight sides where that mends it. A region whose fit fails
+//! (degenerate points) falls back to per-face Catmull–Clark patches for its quads.
 
 use crate::layout::Region;
 use crate::per_face::{bezier_knots, corner_points, face_control_grid, interior_points};
@@ -15,6 +15,60 @@ pub type Conversion = (Vec<NurbsSurface>, Vec<PatchInfo>, Vec<FaceCell>);
 
 type Fitted = Vec<(NurbsSurface, PatchInfo, Vec<(u32, FaceCell)>)>;
 
+use crate::watertight::{Boundaries, FittedRegion, folds};
+
+/// A patch that folds (its surface turns against its quads, where a smooth side overshoots a
+/// near-degenerate quad) gets straight sides: its lines become polylines and every patch along them
+/// is refitted, so neighbours still share their curves exactly. A line whose straightening mends
+/// none of the folded patches on it gets its smooth curve back (the fold is then in the quads
+/// themselves, and straight sides would only cost accuracy).
+fn straighten_folds(
+    topo: &QuadTopology,
+    n: usize,
+    bounds: &mut Boundaries,
+    fitted: &mut [Option<FittedRegion>],
+    fit: &(dyn Fn(&Boundaries, usize) -> Option<FittedRegion> + Sync),
+) {
+    let folded = |f: &Option<FittedRegion>| f.as_ref().is_some_and(|f| folds(topo, f));
+    let before: Vec<bool> = fitted.iter().map(folded).collect();
+    let lines: std::collections::BTreeSet<usize> = (0..n)
+        .filter(|&ri| before[ri])
+        .flat_map(|ri| bounds.lines_of(ri))
+        .collect();
+    if lines.is_empty() {
+        return;
+    }
+    let old: Vec<(usize, Option<montedoro_nurbs::NurbsCurve>)> = lines
+        .iter()
+        .map(|&li| (li, bounds.straighten(topo, li)))
+        .collect();
+    let on_lines = |bounds: &Boundaries, set: &std::collections::BTreeSet<usize>| -> Vec<usize> {
+        (0..n)
+            .filter(|&ri| bounds.lines_of(ri).iter().any(|li| set.contains(li)))
+            .collect()
+    };
+    let refit = |bounds: &Boundaries, fitted: &mut [Option<FittedRegion>], redo: &[usize]| {
+        let new: Vec<(usize, Option<FittedRegion>)> =
+            redo.par_iter().map(|&ri| (ri, fit(bounds, ri))).collect();
+        for (ri, f) in new {
+            fitted[ri] = f;
+        }
+    };
+    refit(bounds, fitted, &on_lines(bounds, &lines));
+    let mut back = std::collections::BTreeSet::new();
+    for (li, curve) in old {
+        let mended = (0..n)
+            .any(|ri| before[ri] && !folded(&fitted[ri]) && bounds.lines_of(ri).contains(&li));
+        if !mended {
+            bounds.restore(li, curve);
+            back.insert(li);
+        }
+    }
+    if !back.is_empty() {
+        refit(bounds, fitted, &on_lines(bounds, &back));
+    }
+}
+
 /// Fits every region to `tol` (metres, at the mesh vertices). Returns the surfaces, what each stands for, and
 /// the cell of every quad (indexed by face).
 pub fn fit_regions(
@@ -24,67 +78,13 @@ pub fn fit_regions(
 ) -> Result<Conversion, ToNurbsError> {
     let mut bounds = crate::watertight::Boundaries::new(topo, regions, tol);
     let fit = |bounds: &crate::watertight::Boundaries, ri: usize| {
-        crate::watertight::fit_region(topo, &regions[ri], ri, bounds, tol, true)
+        crate::watertight::fit_region(topo, &regions[ri], ri, bounds, tol)
     };
-    let mut fitted: Vec<Option<crate::watertight::FittedRegion>> = (0..regions.len())
+    let mut fitted: Vec<Option<FittedRegion>> = (0..regions.len())
         .into_par_iter()
         .map(|ri| fit(&bounds, ri))
         .collect();
-    // A patch that folds (its surface turns against its quads, where squashed or near-degenerate
-    // quads meet a smooth side) gets straight sides: its lines become polylines, and every patch
-    // along them is refitted, so neighbours still share their curves exactly.
-    let mut straight = vec![false; bounds.line_count()];
-    for _ in 0..2 {
-        let lines: Vec<usize> = (0..regions.len())
-            .filter(|&ri| {
-                fitted[ri]
-                    .as_ref()
-                    .is_some_and(|f| crate::watertight::folds(topo, f))
-            })
-            .flat_map(|ri| bounds.lines_of(ri))
-            .collect::<std::collections::BTreeSet<_>>()
-            .into_iter()
-            .filter(|&li| !straight[li])
-            .collect();
-        if lines.is_empty() {
-            break;
-        }
-        bounds.straighten(topo, &lines);
-        for &li in &lines {
-            straight[li] = true;
-        }
-        let redo: Vec<usize> = (0..regions.len())
-            .filter(|&ri| {
-                bounds
-                    .lines_of(ri)
-                    .iter()
-                    .any(|li| lines.binary_search(li).is_ok())
-            })
-            .collect();
-        let refits: Vec<(usize, Option<crate::watertight::FittedRegion>)> =
-            redo.par_iter().map(|&ri| (ri, fit(&bounds, ri))).collect();
-        for (ri, f) in refits {
-            fitted[ri] = f;
-        }
-    }
-    // Still folding inside straight sides: the Coons patch of its boundary.
-    let coons: Vec<(usize, Option<crate::watertight::FittedRegion>)> = (0..regions.len())
-        .into_par_iter()
-        .filter(|&ri| {
-            fitted[ri]
-                .as_ref()
-                .is_some_and(|f| crate::watertight::folds(topo, f))
-        })
-        .map(|ri| {
-            let c = crate::watertight::fit_region(topo, &regions[ri], ri, &bounds, tol, false);
-            (ri, c)
-        })
-        .collect();
-    for (ri, c) in coons {
-        if c.is_some() {
-            fitted[ri] = c;
-        }
-    }
+    straighten_folds(topo, regions.len(), &mut bounds, &mut fitted, &fit);
     let fitted: Vec<Option<Fitted>> = fitted.into_iter().map(|f| f.map(|x| vec![x])).collect();
     // Per-face fallback data, computed only when needed.
     let need_fallback = fitted.iter().any(Option::is_none);

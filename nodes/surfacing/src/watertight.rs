@@ -436,17 +436,21 @@ impl Boundaries {
         out
     }
 
-    /// Replaces the curves of `lines` by their polylines (straight edges, C0 at every vertex): the
-    /// patches along a smooth line that folds them (squashed quads at a corner, a near-degenerate
-    /// quad) are then refitted inside straight edges. Every patch on such a line must be refitted.
-    pub fn straighten(&mut self, topo: &QuadTopology, lines: &[usize]) {
-        for &li in lines {
-            let verts: Vec<DVec3> = self.lines[li]
-                .iter()
-                .map(|&v| topo.positions[v as usize])
-                .collect();
-            self.curves[li] = polyline_curve(&verts).ok();
-        }
+    /// Replaces the curve of line `li` by its polyline (straight edges, C0 at every vertex) and
+    /// returns the curve it had: the patches along a smooth line that folds them (a near-degenerate
+    /// quad it overshoots) are then refitted inside straight edges. Every patch on the line must be
+    /// refitted.
+    pub fn straighten(&mut self, topo: &QuadTopology, li: usize) -> Option<NurbsCurve> {
+        let verts: Vec<DVec3> = self.lines[li]
+            .iter()
+            .map(|&v| topo.positions[v as usize])
+            .collect();
+        std::mem::replace(&mut self.curves[li], polyline_curve(&verts).ok())
+    }
+
+    /// Puts back the curve of line `li` that [`Self::straighten`] returned.
+    pub fn restore(&mut self, li: usize, curve: Option<NurbsCurve>) {
+        self.curves[li] = curve;
     }
 
     /// The four side curves of region `r` (index `ri`), each on `[0, 1]`.
@@ -645,15 +649,13 @@ fn greville(knots: &[f64], count: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Fits region `ri` with its boundary fixed to the shared curves; `None` when a fit is impossible. Without
-/// `fit_interior` the interior is the Coons patch of the boundary (the last resort of a patch that folds).
+/// Fits region `ri` with its boundary fixed to the shared curves; `None` when a fit is impossible.
 pub fn fit_region(
     topo: &QuadTopology,
     r: &Region,
     ri: usize,
     bounds: &Boundaries,
     tol: f64,
-    fit_interior: bool,
 ) -> Option<FittedRegion> {
     let [mut bottom, mut top, mut left, mut right] = bounds.sides(ri, &topo.positions)?;
     let (cu, cv) = (r.w as usize + 1, r.h as usize + 1);
@@ -687,7 +689,6 @@ pub fn fit_region(
         right = refined(&right, &kv)?;
         let (nu, nv) = (bottom.control_points().len(), left.control_points().len());
         let net = solve_interior(
-            fit_interior,
             &half,
             (hu, hv),
             (&hsu, &hsv),
@@ -813,7 +814,6 @@ fn split_spans(knots: &[f64], n: usize, bad: &[bool]) -> Vec<f64> {
 
 /// Control net with the ring from the four curves and the interior fitted to the data.
 fn solve_interior(
-    fit: bool,
     data: &[DVec3],
     (cu, cv): (usize, usize),
     (su, sv): (&[f64], &[f64]),
@@ -851,9 +851,6 @@ fn solve_interior(
     for j in 0..nv {
         net[j] = l[j];
         net[(nu - 1) * nv + j] = rr[j];
-    }
-    if !fit {
-        return Some(net);
     }
     let ru = basis_rows(ku, nu, su);
     let rv = basis_rows(kv, nv, sv);
