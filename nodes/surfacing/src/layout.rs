@@ -337,7 +337,7 @@ pub fn partition(topo: &QuadTopology, merge: bool) -> Vec<Region> {
 pub const MERGE_MAX_ANGLE: f64 = std::f64::consts::FRAC_PI_3;
 
 /// Area-weighted normal of a quad (twice its vector area).
-fn quad_normal(topo: &QuadTopology, f: u32) -> glam::DVec3 {
+pub(crate) fn quad_normal(topo: &QuadTopology, f: u32) -> glam::DVec3 {
     let q = topo.quads[f as usize];
     let p = |k: usize| topo.positions[q[k] as usize];
     (p(2) - p(0)).cross(p(3) - p(1))

@@ -6,6 +6,7 @@
 use crate::layout::Region;
 use crate::per_face::{bezier_knots, corner_points, face_control_grid, interior_points};
 use crate::topology::QuadTopology;
+use crate::watertight::{Boundaries, FittedRegion, folds};
 use crate::{FaceCell, PatchInfo, ToNurbsError};
 use montedoro_nurbs::NurbsSurface;
 use rayon::prelude::*;
@@ -13,9 +14,7 @@ use rayon::prelude::*;
 /// Surfaces, what each stands for, and the cell of every quad.
 pub type Conversion = (Vec<NurbsSurface>, Vec<PatchInfo>, Vec<FaceCell>);
 
-type Fitted = Vec<(NurbsSurface, PatchInfo, Vec<(u32, FaceCell)>)>;
-
-use crate::watertight::{Boundaries, FittedRegion, folds};
+type Fitted = Vec<FittedRegion>;
 
 /// A patch that folds (its surface turns against its quads, where a smooth side overshoots a
 /// near-degenerate quad) gets straight sides: its lines become polylines and every patch along them
@@ -31,9 +30,11 @@ fn straighten_folds(
 ) {
     let folded = |f: &Option<FittedRegion>| f.as_ref().is_some_and(|f| folds(topo, f));
     let before: Vec<bool> = fitted.iter().map(folded).collect();
+    // Which lines bound which region does not change when a line's curve does.
+    let region_lines: Vec<Vec<usize>> = (0..n).map(|ri| bounds.lines_of(ri)).collect();
     let lines: std::collections::BTreeSet<usize> = (0..n)
         .filter(|&ri| before[ri])
-        .flat_map(|ri| bounds.lines_of(ri))
+        .flat_map(|ri| region_lines[ri].iter().copied())
         .collect();
     if lines.is_empty() {
         return;
@@ -42,9 +43,9 @@ fn straighten_folds(
         .iter()
         .map(|&li| (li, bounds.straighten(topo, li)))
         .collect();
-    let on_lines = |bounds: &Boundaries, set: &std::collections::BTreeSet<usize>| -> Vec<usize> {
+    let on_lines = |set: &std::collections::BTreeSet<usize>| -> Vec<usize> {
         (0..n)
-            .filter(|&ri| bounds.lines_of(ri).iter().any(|li| set.contains(li)))
+            .filter(|&ri| region_lines[ri].iter().any(|li| set.contains(li)))
             .collect()
     };
     let refit = |bounds: &Boundaries, fitted: &mut [Option<FittedRegion>], redo: &[usize]| {
@@ -54,18 +55,18 @@ fn straighten_folds(
             fitted[ri] = f;
         }
     };
-    refit(bounds, fitted, &on_lines(bounds, &lines));
+    refit(bounds, fitted, &on_lines(&lines));
     let mut back = std::collections::BTreeSet::new();
     for (li, curve) in old {
-        let mended = (0..n)
-            .any(|ri| before[ri] && !folded(&fitted[ri]) && bounds.lines_of(ri).contains(&li));
+        let mended =
+            (0..n).any(|ri| before[ri] && !folded(&fitted[ri]) && region_lines[ri].contains(&li));
         if !mended {
             bounds.restore(li, curve);
             back.insert(li);
         }
     }
     if !back.is_empty() {
-        refit(bounds, fitted, &on_lines(bounds, &back));
+        refit(bounds, fitted, &on_lines(&back));
     }
 }
 
@@ -76,8 +77,8 @@ pub fn fit_regions(
     regions: &[Region],
     tol: f64,
 ) -> Result<Conversion, ToNurbsError> {
-    let mut bounds = crate::watertight::Boundaries::new(topo, regions, tol);
-    let fit = |bounds: &crate::watertight::Boundaries, ri: usize| {
+    let mut bounds = Boundaries::new(topo, regions, tol);
+    let fit = |bounds: &Boundaries, ri: usize| {
         crate::watertight::fit_region(topo, &regions[ri], ri, bounds, tol)
     };
     let mut fitted: Vec<Option<FittedRegion>> = (0..regions.len())

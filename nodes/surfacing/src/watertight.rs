@@ -760,9 +760,7 @@ pub fn folds(topo: &QuadTopology, fitted: &FittedRegion) -> bool {
     let mut dots = Vec::with_capacity(cells.len() * 9);
     let mut sum = 0.0;
     for (f, c) in cells {
-        let q = topo.quads[*f as usize];
-        let p = |k: usize| topo.positions[q[k] as usize];
-        let Some(qn) = (p(2) - p(0)).cross(p(3) - p(1)).try_normalize() else {
+        let Some(qn) = crate::layout::quad_normal(topo, *f).try_normalize() else {
             continue;
         };
         for a in [0.1, 0.5, 0.9] {
@@ -785,22 +783,21 @@ pub fn folds(topo: &QuadTopology, fitted: &FittedRegion) -> bool {
 /// Grid-aligned midpoints (`k/n`) of the knot spans holding a flagged point of the half grid
 /// (`bad[x]` stands for the parameter `x / 2n`: vertices at even `x`, cell centres at odd `x`).
 fn split_spans(knots: &[f64], n: usize, bad: &[bool]) -> Vec<f64> {
-    // Knots in half-grid units (they sit on vertices, so they are even).
+    // Knots as vertex indices; half-grid point `x` lies at vertex `x / 2`.
     let mut bp: Vec<usize> = knots
         .iter()
-        .map(|&k| 2 * (k * n as f64).round() as usize)
+        .map(|&k| (k * n as f64).round() as usize)
         .collect();
     bp.dedup();
     let mut out: Vec<f64> = Vec::new();
     for x in (0..bad.len()).filter(|&x| bad[x]) {
-        let s = bp.partition_point(|&k| k <= x).clamp(1, bp.len() - 1);
+        let s = bp.partition_point(|&k| 2 * k <= x).clamp(1, bp.len() - 1);
         let (k0, k1) = (bp[s - 1], bp[s]);
         // A flagged vertex on a knot marks the spans on both sides.
         for (lo, hi) in [
             (k0, k1),
-            (if s >= 2 && x == k0 { bp[s - 2] } else { k0 }, k0),
+            (if s >= 2 && x == 2 * k0 { bp[s - 2] } else { k0 }, k0),
         ] {
-            let (lo, hi) = (lo / 2, hi / 2);
             // Knots stay two or more vertices apart (denser ones let the net swing).
             if hi >= lo + 4 {
                 out.push(((lo + hi) / 2) as f64 / n as f64);

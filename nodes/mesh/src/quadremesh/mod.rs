@@ -980,15 +980,15 @@ pub fn quad_remesh(
         return quad_remesh(mesh, &fewer);
     }
     let t3 = Instant::now();
+    let surface = Surface {
+        bvh: &bvh,
+        tri_size: &tri_size,
+    };
     let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
     let mut poly = if opts.pure_quad {
         let mut poly = split_all(&pos, &polys, &class, &feat);
         // Further splits start from the projected, lightly relaxed level before.
         for _ in 1..levels {
-            let surface = Surface {
-                bvh: &bvh,
-                tri_size: &tri_size,
-            };
             project_split(&mut poly, &surface);
             relax_polys(&mut poly, &surface, 1);
             let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
@@ -1009,10 +1009,6 @@ pub fn quad_remesh(
     };
     times.extract += t3.elapsed().as_secs_f64();
     let t4 = Instant::now();
-    let surface = Surface {
-        bvh: &bvh,
-        tri_size: &tri_size,
-    };
     // Project the split points first, then relax. Each point goes to the sheet that faces like
     // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
     // the plain closest point could be on the far side (the ring then folds flat); such a point
@@ -1028,8 +1024,7 @@ pub fn quad_remesh(
         faces: poly.faces,
         ..Default::default()
     };
-    let mut report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
-    report.subdivisions = if opts.pure_quad { levels } else { 0 };
+    let report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
     Ok((out, report))
 }
 
@@ -1123,7 +1118,11 @@ fn summarize(
         } else {
             Method::Paired
         },
-        subdivisions: 0,
+        subdivisions: if opts.pure_quad {
+            opts.subdivisions.clamp(1, MAX_SUBDIVISIONS)
+        } else {
+            0
+        },
         times,
     }
 }
