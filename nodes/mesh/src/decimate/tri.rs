@@ -1,14 +1,14 @@
 //! Garland–Heckbert quadric edge collapse for triangle meshes, with the link condition, normal,
 //! fold-over and quality checks, boundary and feature constraint quadrics, and a versioned
-//! min-heap (stale entries are skipped by comparing per-vertex version stamps; ties broken by
-//! vertex ids, so the same input always gives the same output).
+//! monotone queue (stale entries are skipped by comparing per-vertex version stamps; ties broken
+//! by vertex id, then by push order, so the same input always gives the same output).
 //!
 //! Adjacency is a vertex → face reference list in compact arrays (`u32` ids): each vertex owns a
 //! contiguous run of `refs`; a collapse appends the merged run at the end and compaction
 //! rebuilds the array when it has grown too much. Faces removed by a collapse are only marked
 //! dead, and other vertices' runs skip them.
 
-use super::heap::QuadHeap;
+use super::heap::{RadixHeap, RadixKey};
 use super::{
     BoundaryMode, DecimateMode, DecimateOptions, DecimateReport, target_faces, within_target,
 };
@@ -85,10 +85,9 @@ impl Quadric {
     }
 }
 
-/// Min-heap entry packed in 16 bytes: `hi` = cost (as `f32` bits, monotone for costs ≥ 0) and
-/// endpoint `a`, `lo` = endpoint `b` and the collapse count when it was pushed. Ordered by
-/// (cost, a, b, time), all deterministic, so ties never depend on anything but the mesh.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+/// Queue entry packed in 16 bytes: `hi` = cost (as `f32` bits, monotone for costs ≥ 0) and
+/// endpoint `a`, the queue's key; `lo` = endpoint `b` and the collapse count when it was pushed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Entry {
     hi: u64,
     lo: u64,
@@ -116,6 +115,12 @@ impl Entry {
     /// applies to it.
     fn waives_quality(&self) -> bool {
         self.lo as u32 & WAIVE_QUALITY != 0
+    }
+}
+
+impl RadixKey for Entry {
+    fn key(&self) -> u64 {
+        self.hi
     }
 }
 
@@ -269,12 +274,20 @@ impl State {
         fr: &[u32],
         min_quality: f64,
     ) -> Result<(), Reject> {
-        let shared: Vec<u32> = fr
-            .iter()
-            .copied()
-            .filter(|&f| self.tris[f as usize].contains(&s))
-            .collect();
-        if shared.is_empty() || shared.len() > 2 {
+        // The faces on the edge (at most two on a manifold edge; a third rejects).
+        let mut on_edge = [u32::MAX; 2];
+        let mut n_shared = 0;
+        for &f in fr {
+            if self.tris[f as usize].contains(&s) {
+                if n_shared == 2 {
+                    return Err(Reject::Topology);
+                }
+                on_edge[n_shared] = f;
+                n_shared += 1;
+            }
+        }
+        let shared = &on_edge[..n_shared];
+        if shared.is_empty() {
             return Err(Reject::Topology);
         }
         if shared.len() == 2 && self.is(s, BOUNDARY) && self.is(r, BOUNDARY) {
@@ -309,7 +322,7 @@ impl State {
         if common != shared.len() {
             return Err(Reject::Topology);
         }
-        for &f in &shared {
+        for &f in shared {
             let t = self.tris[f as usize];
             let c = t.iter().copied().find(|&v| v != s && v != r).unwrap_or(s);
             let n = self.alive_face_count(c);
@@ -438,7 +451,7 @@ impl State {
     }
 
     /// New heap entries for every edge at `s`.
-    fn push_edges(&mut self, s: u32, heap: &mut QuadHeap<Entry>) {
+    fn push_edges(&mut self, s: u32, heap: &mut RadixHeap<Entry>) {
         self.stamp = self.stamp.wrapping_add(2);
         if self.stamp < 2 {
             self.mark.iter_mut().for_each(|m| *m = 0);
@@ -449,6 +462,9 @@ impl State {
         let end = start + self.vcount[s as usize] as usize;
         for i in start..end {
             let f = self.refs[i];
+            if !self.face_alive[f as usize] {
+                continue;
+            }
             for &v in &self.tris[f as usize] {
                 if v != s && self.mark[v as usize] != st {
                     self.mark[v as usize] = st;
@@ -754,7 +770,7 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
     let mut peak_heap = 0usize;
     let mut pass = 0;
     while alive_faces > target {
-        let mut heap = QuadHeap::from_vec(st.all_entries());
+        let mut heap = RadixHeap::from_vec(st.all_entries());
         peak_heap = peak_heap.max(heap.len());
         let before = report.collapses;
         while alive_faces > target {
