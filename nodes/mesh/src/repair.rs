@@ -471,6 +471,12 @@ fn self_intersections(pos: &[DVec3], faces: &[Vec<u32>], rep: &mut RepairReport)
                 continue;
             }
             let q = u.map(|v| pos[v as usize]);
+            // Faces that meet at a corner position are adjacent, whatever their vertex ids: the
+            // fans of a split non-manifold vertex, and the sheets of a cut non-manifold edge, touch
+            // there (on the holed bunny, counting them removed 298 sound faces).
+            if q.iter().any(|x| p.contains(x)) {
+                continue;
+            }
             if tri_tri_intersect(p, q) {
                 rep.self_intersections += 1;
                 bad.push(fi);

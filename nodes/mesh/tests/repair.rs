@@ -89,6 +89,49 @@ fn welds_splits_fins_and_fills() {
 }
 
 #[test]
+fn faces_touching_at_a_copied_corner_do_not_cross() {
+    // Two faces that meet only at one corner position: touching there is no intersection. A
+    // third face pierces the first.
+    let p = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(-1.0, 0.0, 0.5),
+        DVec3::new(0.0, -1.0, 0.5),
+    ];
+    let opts = RepairOptions {
+        weld_tolerance: 0.0,
+        min_component_faces: 0,
+        min_component_area: 0.0,
+        max_hole_edges: 0,
+        ..Default::default()
+    };
+    let touching = Mesh {
+        positions: p.clone(),
+        faces: Faces::from_triangles(&[[0, 1, 2], [3, 4, 5]]),
+        ..Default::default()
+    };
+    // The corners weld, and the vertex (two fans) is split again into copies before the
+    // crossing test runs: the state a cut non-manifold part leaves.
+    let (_, rep) = repair(&touching, &opts).unwrap();
+    assert_eq!(rep.self_intersections, 0, "{rep:?}");
+    let mut q = p;
+    q.extend([
+        DVec3::new(0.2, 0.2, -0.5),
+        DVec3::new(0.3, 0.2, 0.5),
+        DVec3::new(0.2, 0.3, 0.5),
+    ]);
+    let crossing = Mesh {
+        positions: q,
+        faces: Faces::from_triangles(&[[0, 1, 2], [3, 4, 5], [6, 7, 8]]),
+        ..Default::default()
+    };
+    let (_, rep) = repair(&crossing, &opts).unwrap();
+    assert_eq!(rep.self_intersections, 1, "{rep:?}");
+}
+
+#[test]
 fn empty_stays_empty_and_nan_is_an_error() {
     let (out, _) = repair(&Mesh::default(), &RepairOptions::default()).unwrap();
     assert_eq!(out.face_count(), 0);
