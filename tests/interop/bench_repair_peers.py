@@ -23,8 +23,8 @@ Every result, ours and the peers', is measured by the same code below:
 - max and mean distance from the result (its vertices and face centroids, so patches without
   new vertices count too) to the input surface, and the max distance from the input's vertices
   to the result (input→result: input surface lost or moved), open3d RaycastingScene, as
-  fractions of the input's bounding-box diagonal; "within tolerance" is max ≤ 1e-2. A patch
-  over a wide hole necessarily lies away from the input (up to about its radius);
+  fractions of the input's bounding-box diagonal; "surface kept" is input→result max ≤ 1e-2.
+  A patch over a wide hole necessarily lies away from the input (up to about its radius);
 - on Sceaux, whether the outer boundary (the input's longest loop) is still the result's longest
   loop, perimeter within 5 %;
 - time of the algorithm alone (ours: the "seconds" the CLI prints; peers: the repair calls).
@@ -58,7 +58,7 @@ CLI = os.environ.get("MONTEDORO_DECIMATE_CLI") or os.path.join(TARGET, "release"
 MAX_HOLE_EDGES = 1000  # ours' default, and the maxholesize given to pymeshlab
 MAX_HOLE_DIAMETER = 0.25  # ours' default, fraction of the bounding-box diagonal
 OUTER_FRACTION = 0.5  # ours' default: a loop this wide (of the bbox diagonal) is an outer boundary
-TOLERANCE = 1e-2  # max distance to the input, of its diagonal, called "within tolerance"
+TOLERANCE = 1e-2  # input→result max distance, of the diagonal, called "surface kept"
 
 
 def build_cli():
@@ -476,8 +476,10 @@ def verdict(rows, name, outer0, punched, report, failed, widest):
             f"holes filled {yes(left == 0)} ({left} under the threshold left"
             + (f", of {punched} punched" if punched is not None else "")
             + ")",
-            f"within tolerance {yes(r['max'] <= TOLERANCE)} (result→input max {r['max']:.2e} diag; "
-            f"input→result max {r['in_out']:.2e}, {'within' if r['in_out'] <= TOLERANCE else 'NOT within'})",
+            # The input surface must stay where it was (input→result); a patch over a wide hole
+            # lies away from the input by up to the hole's radius (result→input), by construction.
+            f"surface kept {yes(r['in_out'] <= TOLERANCE)} (input→result max {r['in_out']:.2e} diag, "
+            f"dropped floaters included; result→input max {r['max']:.2e}, the patches over the holes)",
         ]
         if outer0 is not None:
             kept, rel = outer_kept(r, outer0)
