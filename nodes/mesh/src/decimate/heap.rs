@@ -61,6 +61,11 @@ impl<T: RadixKey> RadixHeap<T> {
         self.len
     }
 
+    /// Every queued item, in no particular order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &T> {
+        self.buckets.iter().flatten()
+    }
+
     fn bucket(&self, key: u64) -> usize {
         if key <= self.last {
             0

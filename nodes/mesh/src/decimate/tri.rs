@@ -169,6 +169,32 @@ struct State {
     fs: Vec<u32>,
     fr: Vec<u32>,
     fan: Vec<(u32, u32, u32, DVec3)>,
+    /// Reference-list length at which [`State::compact`] runs.
+    compact_at: usize,
+}
+
+/// Counts of what the collapse loop did.
+#[derive(Default)]
+struct Tally {
+    collapses: usize,
+    rejected_topology: usize,
+    rejected_normal: usize,
+    rejected_quality: usize,
+    rejected_locked: usize,
+    max_error: f64,
+    peak_heap: usize,
+}
+
+impl Tally {
+    fn add(&mut self, o: &Tally) {
+        self.collapses += o.collapses;
+        self.rejected_topology += o.rejected_topology;
+        self.rejected_normal += o.rejected_normal;
+        self.rejected_quality += o.rejected_quality;
+        self.rejected_locked += o.rejected_locked;
+        self.max_error = self.max_error.max(o.max_error);
+        self.peak_heap += o.peak_heap;
+    }
 }
 
 impl State {
@@ -526,6 +552,291 @@ impl State {
     }
 }
 
+impl State {
+    /// Pops and performs collapses until `alive` faces reach `floor`, the queue is empty or the
+    /// cheapest entry left costs more than `max_cost` (it stays queued). Returns whether the
+    /// queue ran empty.
+    fn run(
+        &mut self,
+        heap: &mut RadixHeap<Entry>,
+        alive: &mut usize,
+        floor: usize,
+        max_cost: f32,
+        tally: &mut Tally,
+    ) -> bool {
+        tally.peak_heap = tally.peak_heap.max(heap.len());
+        while *alive > floor {
+            let Some(e) = heap.pop() else { return true };
+            if f32::from_bits((e.hi >> 32) as u32) > max_cost {
+                heap.push(e);
+                return false;
+            }
+            let (a, b, t) = (e.a(), e.b(), e.time());
+            if self.changed[a as usize] > t
+                || self.changed[b as usize] > t
+                || !self.is(a, ALIVE)
+                || !self.is(b, ALIVE)
+            {
+                continue;
+            }
+            let Some((cost, p)) = self.cost(a, b) else {
+                tally.rejected_locked += 1;
+                continue;
+            };
+            // The survivor is the endpoint that must not move (locked boundary), else `a`.
+            let (s, r) = if self.locked_boundary && self.is(b, BOUNDARY) {
+                (b, a)
+            } else {
+                (a, b)
+            };
+            match self.check(s, r, p, !e.waives_quality()) {
+                Ok(()) => {
+                    *alive -= self.collapse(s, r, p);
+                    tally.collapses += 1;
+                    tally.max_error = tally.max_error.max(cost);
+                    self.push_edges(s, heap);
+                    tally.peak_heap = tally.peak_heap.max(heap.len());
+                    if self.refs.len() > self.compact_at {
+                        self.compact();
+                    }
+                }
+                Err(Reject::Topology) => tally.rejected_topology += 1,
+                Err(Reject::Normal) => tally.rejected_normal += 1,
+                Err(Reject::Quality) => {
+                    tally.rejected_quality += 1;
+                    let edge = self.pos[a as usize].distance_squared(self.pos[b as usize]);
+                    let penalised = QUALITY_PENALTY * cost + 1e-4 * edge;
+                    heap.push(Entry::new(penalised, a, b, t | WAIVE_QUALITY));
+                }
+                Err(Reject::Locked) => tally.rejected_locked += 1,
+            }
+        }
+        false
+    }
+
+    /// Bytes of the working arrays (the queue not included).
+    fn bytes(&self) -> usize {
+        self.pos.capacity() * 24
+            + self.tris.capacity() * 12
+            + self.face_alive.capacity()
+            + (self.vstart.capacity() + self.vcount.capacity() + self.refs.capacity()) * 4
+            + self.quad.capacity() * 80
+            + (self.changed.capacity() + self.mark.capacity()) * 4
+            + self.flags.capacity()
+    }
+
+    /// The part of the mesh in vertex range `lo..hi` (a slab of the canonical, position-sorted
+    /// order) as a state of its own: its interior faces (all corners in the range), and every
+    /// vertex on a face outside or next to such a vertex frozen. An edge that may collapse then
+    /// has its whole neighbourhood — both stars, the faces across the fan's outer edges, the
+    /// opposite corners' valences — inside the block, so each check is the one the whole mesh
+    /// would make. Returns the state and the global ids of its faces.
+    /// `candidates` are the faces whose smallest corner is in the range.
+    fn block(&self, lo: u32, hi: u32, candidates: &[u32]) -> (State, Vec<u32>) {
+        let n = (hi - lo) as usize;
+        let inside = |f: u32| self.tris[f as usize].iter().all(|&v| v >= lo && v < hi);
+        let mut frozen = vec![false; n];
+        for v in lo..hi {
+            if self.faces_of(v).iter().any(|&f| !inside(f)) {
+                frozen[(v - lo) as usize] = true;
+            }
+        }
+        let seam: Vec<u32> = (lo..hi).filter(|&v| frozen[(v - lo) as usize]).collect();
+        for v in seam {
+            for &f in self.faces_of(v) {
+                for &w in &self.tris[f as usize] {
+                    if w >= lo && w < hi {
+                        frozen[(w - lo) as usize] = true;
+                    }
+                }
+            }
+        }
+        let faces: Vec<u32> = candidates.iter().copied().filter(|&f| inside(f)).collect();
+        let tris: Vec<[u32; 3]> = faces
+            .iter()
+            .map(|&f| self.tris[f as usize].map(|v| v - lo))
+            .collect();
+        let mut vcount = vec![0u32; n];
+        for t in &tris {
+            for &v in t {
+                vcount[v as usize] += 1;
+            }
+        }
+        let mut vstart = vec![0u32; n];
+        let mut acc = 0u32;
+        for v in 0..n {
+            vstart[v] = acc;
+            acc += vcount[v];
+        }
+        let mut refs = vec![0u32; acc as usize];
+        let mut fill = vstart.clone();
+        for (f, t) in tris.iter().enumerate() {
+            for &v in t {
+                refs[fill[v as usize] as usize] = f as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        let range = lo as usize..hi as usize;
+        let flags = self.flags[range.clone()]
+            .iter()
+            .zip(&frozen)
+            .map(|(&f, &z)| if z { f | FROZEN } else { f })
+            .collect();
+        let compact_at = 3 * refs.len() + 1024;
+        let state = State {
+            pos: self.pos[range.clone()].to_vec(),
+            centre: self.centre,
+            face_alive: vec![true; tris.len()],
+            tris,
+            vstart,
+            vcount,
+            refs,
+            quad: self.quad[range.clone()].to_vec(),
+            changed: vec![0; n],
+            time: 0,
+            flags,
+            mark: vec![0; n],
+            stamp: 2,
+            locked_boundary: self.locked_boundary,
+            cos_normal: self.cos_normal,
+            min_quality: self.min_quality,
+            normals: self.normals.as_ref().map(|x| x[range.clone()].to_vec()),
+            colors: self.colors.as_ref().map(|x| x[range.clone()].to_vec()),
+            fs: Vec::new(),
+            fr: Vec::new(),
+            fan: Vec::new(),
+            compact_at,
+        };
+        (state, faces)
+    }
+
+    /// Decimates `blocks` slabs of the mesh in parallel until all but [`SEQUENTIAL_SHARE`] of
+    /// the blocks' share of the reduction to `target` is done, then writes them back and
+    /// rebuilds the adjacency. The blocks take collapses in rounds of a common cost bound that grows each round, so the cheap
+    /// collapses go first everywhere, as they would in one queue; what is left (the frozen
+    /// seams between blocks and the last part of the reduction) runs on the whole mesh
+    /// afterwards. The slabs, the bounds and every block's order depend only on the mesh, so
+    /// the result is the same for any number of threads. Returns the faces alive and the
+    /// blocks' peak bytes.
+    fn reduce_in_blocks(
+        &mut self,
+        blocks: usize,
+        target: usize,
+        tally: &mut Tally,
+    ) -> (usize, usize) {
+        let nv = self.pos.len();
+        let nf = self.tris.len();
+        struct Block {
+            lo: u32,
+            state: State,
+            faces: Vec<u32>,
+            heap: RadixHeap<Entry>,
+            alive: usize,
+            tally: Tally,
+            done: bool,
+        }
+        let bound_of = |k: usize| (nv * k / blocks) as u32;
+        let mut candidates: Vec<Vec<u32>> = vec![Vec::new(); blocks];
+        for (f, t) in self.tris.iter().enumerate() {
+            let v = t.iter().copied().min().unwrap_or(0);
+            let k = (0..blocks).rfind(|&k| bound_of(k) <= v).unwrap_or(0);
+            candidates[k].push(f as u32);
+        }
+        let mut parts: Vec<Block> = (0..blocks)
+            .into_par_iter()
+            .map(|k| {
+                let (lo, hi) = (bound_of(k), bound_of(k + 1));
+                let (state, faces) = self.block(lo, hi, &candidates[k]);
+                let heap = RadixHeap::from_vec(state.all_entries());
+                let alive = faces.len();
+                Block {
+                    lo,
+                    state,
+                    faces,
+                    heap,
+                    alive,
+                    tally: Tally::default(),
+                    done: false,
+                }
+            })
+            .collect();
+        let inside = parts.iter().map(|b| b.faces.len()).sum::<usize>();
+        // The blocks' share of the target, and their goal: the seams between blocks stay whole
+        // for the end, and so does the last part of the reduction, where the blocks' caps
+        // below would otherwise decide the distribution.
+        let share = (inside as f64 * target as f64 / nf as f64).ceil() as usize;
+        let goal = share + ((inside - share) as f64 * SEQUENTIAL_SHARE) as usize;
+        let bytes = parts
+            .iter()
+            .map(|b| b.state.bytes() + b.heap.len() * std::mem::size_of::<Entry>())
+            .sum::<usize>();
+        // Cost bounds: zero first (flat regions), then from the smallest queued cost up, by
+        // `BOUND_STEP` a round.
+        let smallest = parts
+            .iter()
+            .flat_map(|b| b.heap.iter())
+            .map(|e| f32::from_bits((e.hi >> 32) as u32))
+            .filter(|&c| c > 0.0)
+            .fold(f32::INFINITY, f32::min);
+        // The blocks hold their own copies of the per-vertex arrays and adjacency; the whole
+        // mesh's are rebuilt from them (a tenth of the peak memory on a 10 M-triangle mesh).
+        self.pos = Vec::new();
+        self.quad = Vec::new();
+        self.refs = Vec::new();
+        let mut bound = 0.0f32;
+        let mut alive = inside;
+        while alive > goal && !parts.iter().all(|b| b.done) && bound.is_finite() {
+            // No block may take more than its part of what is left to the goal in one round,
+            // so together they never pass it (and the whole never passes the target). Only
+            // the last rounds are held back by this; no block has a share of its own, so a
+            // flat block goes as far as its costs allow, as it would in one queue.
+            let active = parts.iter().filter(|b| !b.done).count();
+            let cap = (alive - goal).div_ceil(active);
+            parts.par_iter_mut().filter(|b| !b.done).for_each(|b| {
+                let floor = b.alive.saturating_sub(cap);
+                b.done = b
+                    .state
+                    .run(&mut b.heap, &mut b.alive, floor, bound, &mut b.tally);
+            });
+            alive = parts.iter().map(|b| b.alive).sum::<usize>();
+            bound = if bound == 0.0 {
+                smallest
+            } else {
+                bound * BOUND_STEP
+            };
+        }
+        // Write the blocks back. Their vertex ranges tile the mesh's in order, so positions and
+        // quadrics are their concatenation.
+        self.pos.reserve_exact(nv);
+        self.quad.reserve_exact(nv);
+        for b in parts {
+            let lo = b.lo as usize;
+            self.pos.extend_from_slice(&b.state.pos);
+            self.quad.extend_from_slice(&b.state.quad);
+            for v in 0..b.state.pos.len() {
+                let g = lo + v;
+                let kept = b.state.flags[v] & (ALIVE | BOUNDARY);
+                self.flags[g] = (self.flags[g] & !(ALIVE | BOUNDARY)) | kept;
+            }
+            if let (Some(dst), Some(src)) = (self.normals.as_mut(), b.state.normals.as_ref()) {
+                dst[lo..lo + src.len()].copy_from_slice(src);
+            }
+            if let (Some(dst), Some(src)) = (self.colors.as_mut(), b.state.colors.as_ref()) {
+                dst[lo..lo + src.len()].copy_from_slice(src);
+            }
+            for (i, &f) in b.faces.iter().enumerate() {
+                self.tris[f as usize] = b.state.tris[i].map(|v| v + b.lo);
+                self.face_alive[f as usize] = b.state.face_alive[i];
+            }
+            tally.add(&b.tally);
+        }
+        self.compact();
+        self.compact_at = 3 * self.refs.len() + 1024;
+        let alive = self.face_alive.iter().filter(|&&a| a).count();
+        (alive, bytes)
+    }
+}
+
 /// Single fan test: the faces of `v` are connected through edges at `v`.
 fn single_fan(
     v: u32,
@@ -561,8 +872,38 @@ fn single_fan(
     count == faces.len()
 }
 
+/// Factor between the cost bounds of successive block rounds: small, so the last round
+/// overshoots the blocks' goal little (every block then stops at about the same cost, as one
+/// queue over the whole mesh would).
+const BOUND_STEP: f32 = 1.25;
+
+/// Share of the reduction left to the whole mesh after the parallel blocks.
+const SEQUENTIAL_SHARE: f64 = 0.15;
+
+/// Blocks for a mesh of `faces` faces: none below 400k faces (the blocks' seams and set-up
+/// would cost more than they save), then more for larger meshes. A function of the mesh only,
+/// never of the thread count, so the output is too.
+fn auto_blocks(faces: usize) -> usize {
+    match faces {
+        0..400_000 => 1,
+        400_000..4_000_000 => 8,
+        4_000_000..16_000_000 => 16,
+        _ => 32,
+    }
+}
+
 /// Quadric edge collapse of a triangle mesh already in canonical order.
 pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, DecimateReport) {
+    decimate_in_blocks(mesh, opts, auto_blocks(mesh.face_count()))
+}
+
+/// [`decimate_triangles`] with the first part of the reduction in `blocks` parallel slabs (1:
+/// all on the whole mesh).
+fn decimate_in_blocks(
+    mesh: &Mesh,
+    opts: &DecimateOptions,
+    blocks: usize,
+) -> (Mesh, DecimateReport) {
     let nv = mesh.positions.len();
     let tris: Vec<[u32; 3]> = mesh.faces.iter().map(|f| [f[0], f[1], f[2]]).collect();
     let nf = tris.len();
@@ -717,7 +1058,7 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
     }
     let frozen_vertices = flags.iter().filter(|&&f| f & FROZEN != 0).count();
 
-    let initial_refs = refs.len();
+    let compact_at = 3 * refs.len() + 1024;
     let mut st = State {
         pos: mesh.positions.clone(),
         centre,
@@ -748,6 +1089,7 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
         fs: Vec::new(),
         fr: Vec::new(),
         fan: Vec::new(),
+        compact_at,
     };
     drop(edges);
 
@@ -766,68 +1108,42 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
         max_error: 0.0,
         working_bytes: 0,
     };
+    let mut tally = Tally::default();
     let mut alive_faces = nf;
-    let mut peak_heap = 0usize;
+    let mut block_bytes = 0;
+    // Blocks only for large reductions: at 70 % of a 1.5 M-triangle statue they saved 10 % of
+    // the time and doubled the (sub-nanometre) mean distance; at 30 % and 10 % they save a third
+    // and more at equal or smaller distances.
+    if blocks > 1 && 2 * target <= nf {
+        // The first part of the reduction in parallel blocks, the rest on the whole mesh.
+        let (alive, bytes) = st.reduce_in_blocks(blocks, target, &mut tally);
+        alive_faces = alive;
+        block_bytes = bytes;
+    }
     let mut pass = 0;
     while alive_faces > target {
         let mut heap = RadixHeap::from_vec(st.all_entries());
-        peak_heap = peak_heap.max(heap.len());
-        let before = report.collapses;
-        while alive_faces > target {
-            let Some(e) = heap.pop() else { break };
-            let (a, b, t) = (e.a(), e.b(), e.time());
-            if st.changed[a as usize] > t
-                || st.changed[b as usize] > t
-                || !st.is(a, ALIVE)
-                || !st.is(b, ALIVE)
-            {
-                continue;
-            }
-            let Some((cost, p)) = st.cost(a, b) else {
-                report.rejected_locked += 1;
-                continue;
-            };
-            // The survivor is the endpoint that must not move (locked boundary), else `a`.
-            let (s, r) = if st.locked_boundary && st.is(b, BOUNDARY) {
-                (b, a)
-            } else {
-                (a, b)
-            };
-            match st.check(s, r, p, !e.waives_quality()) {
-                Ok(()) => {
-                    alive_faces -= st.collapse(s, r, p);
-                    report.collapses += 1;
-                    report.max_error = report.max_error.max(cost);
-                    st.push_edges(s, &mut heap);
-                    peak_heap = peak_heap.max(heap.len());
-                    if st.refs.len() > 3 * initial_refs + 1024 {
-                        st.compact();
-                    }
-                }
-                Err(Reject::Topology) => report.rejected_topology += 1,
-                Err(Reject::Normal) => report.rejected_normal += 1,
-                Err(Reject::Quality) => {
-                    report.rejected_quality += 1;
-                    let edge = st.pos[a as usize].distance_squared(st.pos[b as usize]);
-                    let penalised = QUALITY_PENALTY * cost + 1e-4 * edge;
-                    heap.push(Entry::new(penalised, a, b, t | WAIVE_QUALITY));
-                }
-                Err(Reject::Locked) => report.rejected_locked += 1,
-            }
-        }
+        let before = tally.collapses;
+        st.run(
+            &mut heap,
+            &mut alive_faces,
+            target,
+            f32::INFINITY,
+            &mut tally,
+        );
         pass += 1;
-        if report.collapses == before || pass >= 4 {
+        if tally.collapses == before || pass >= 4 {
             break;
         }
     }
-    report.working_bytes = st.pos.capacity() * 24
-        + st.tris.capacity() * 12
-        + st.face_alive.capacity()
-        + (st.vstart.capacity() + st.vcount.capacity() + st.refs.capacity()) * 4
-        + st.quad.capacity() * 80
-        + (st.changed.capacity() + st.mark.capacity()) * 4
-        + st.flags.capacity()
-        + peak_heap * std::mem::size_of::<Entry>();
+    report.collapses = tally.collapses;
+    report.rejected_topology = tally.rejected_topology;
+    report.rejected_normal = tally.rejected_normal;
+    report.rejected_quality = tally.rejected_quality;
+    report.rejected_locked = tally.rejected_locked;
+    report.max_error = tally.max_error;
+    report.working_bytes =
+        st.bytes() + block_bytes.max(tally.peak_heap * std::mem::size_of::<Entry>());
 
     // Output: referenced vertices in canonical order, alive faces in order.
     let mut new_of = vec![u32::MAX; nv];
@@ -888,4 +1204,60 @@ pub(crate) fn decimate_triangles(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, 
     report.output_faces = out.face_count();
     report.target_met = within_target(report.output_faces, target);
     (out, report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topology::{canonicalize, count_foldovers};
+    use montedoro_geom::spatial::TriangleBvh;
+    use montedoro_geom::synthetic::statue::{StatueParams, statue_mesh};
+
+    fn mean_distance(from: &Mesh, to: &Mesh) -> f64 {
+        let bvh = TriangleBvh::new(to);
+        let sum: f64 = from
+            .positions
+            .iter()
+            .map(|p| bvh.closest(*p).map_or(0.0, |c| c.distance_squared.sqrt()))
+            .sum();
+        sum / from.positions.len() as f64 / from.bbox().diagonal()
+    }
+
+    /// The blocks take the collapses the whole mesh's queue would, in about the same order:
+    /// the result is as sound and as close, and the same bytes for any thread count.
+    #[test]
+    fn blocks_decimate_like_one_queue_for_any_thread_count() {
+        let m = canonicalize(&statue_mesh(&StatueParams {
+            target_triangles: 120_000,
+            ..Default::default()
+        }))
+        .mesh;
+        let opts = DecimateOptions {
+            target: crate::decimate::Target::Ratio(0.1),
+            ..Default::default()
+        };
+        let (one, _) = decimate_in_blocks(&m, &opts, 1);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map(|pool| pool.install(|| decimate_in_blocks(&m, &opts, 4)))
+        };
+        let Ok((four, report)) = run(2) else {
+            panic!("thread pool")
+        };
+        assert!(report.target_met, "{report:?}");
+        assert_eq!(four.face_count(), one.face_count());
+        let stats = montedoro_geom::ops::mesh_stats::mesh_stats(&four);
+        assert!(stats.is_ok_and(|s| s.non_manifold_edges == 0 && s.boundary_edges == 0));
+        // No new fold-overs (the input has four, in seams the blocks leave to the end).
+        assert!(count_foldovers(&four, 150.0) <= count_foldovers(&m, 150.0));
+        let (d1, d4) = (mean_distance(&m, &one), mean_distance(&m, &four));
+        assert!(d4 < 1.1 * d1, "blocks {d4:e}, one queue {d1:e}");
+        let Ok((serial, _)) = run(1) else {
+            panic!("thread pool")
+        };
+        assert_eq!(serial.positions, four.positions);
+        assert_eq!(serial.faces, four.faces);
+    }
 }
