@@ -5,8 +5,9 @@
 //!    query; each cluster merges into its first vertex in canonical position order).
 //! 2. **Degenerate faces** (fewer than 3 distinct corners after welding, or zero area) and
 //!    **duplicate faces** (same vertex set) are removed.
-//! 3. **Non-manifold edges** (3 or more faces) are cut: two faces that traverse the edge in
-//!    opposite directions stay glued, the others are detached. Then every vertex whose faces form
+//! 3. **Non-manifold edges** (3 or more faces): a face folded flat onto another face of the
+//!    edge (within 10°) is an overlapping layer and is removed; then the edge is cut: two faces
+//!    that traverse it in opposite directions stay glued, the others are detached. Then every vertex whose faces form
 //!    more than one fan gets one copy per fan, so each edge has at most two faces and each vertex
 //!    a single fan.
 //! 4. **Self-intersections** (non-adjacent triangles that cross, found with a [`TriangleBvh`])
@@ -79,6 +80,9 @@ pub struct RepairReport {
     pub non_manifold_edges: usize,
     /// Faces removed because an edge still had more than two faces after cutting.
     pub non_manifold_faces_removed: usize,
+    /// Faces removed at non-manifold edges because they lay flat on another face of the edge
+    /// (an overlapping layer).
+    pub overlapping_faces_removed: usize,
     /// Vertex copies made to split non-manifold vertices.
     pub split_vertices: usize,
     /// Pairs of crossing triangles found.
@@ -182,7 +186,8 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
         faces.retain(|_| *k.next().unwrap_or(&true));
     }
     // 3. Non-manifold edges and vertices.
-    split_non_manifold(&mut pos, &mut faces, &mut rep, true);
+    remove_overlapping(&pos, &mut faces, &mut rep);
+    split_non_manifold(&mut pos, &mut faces, &mut rep);
     // 4. Self-intersections.
     if opts.resolve_self_intersections && !faces.is_empty() {
         // Faces touching a boundary stay (removing them would move an outer boundary).
@@ -203,7 +208,7 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
                 k += 1;
                 bad.binary_search(&(k - 1)).is_err()
             });
-            split_non_manifold(&mut pos, &mut faces, &mut rep, false);
+            split_non_manifold(&mut pos, &mut faces, &mut rep);
         }
     }
     // 5. Orientation.
@@ -213,7 +218,7 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
     // 7. Holes.
     fill_holes(&mut pos, &mut faces, opts, diag, &mut rep);
     if rep.holes_filled > 0 {
-        split_non_manifold(&mut pos, &mut faces, &mut rep, false);
+        split_non_manifold(&mut pos, &mut faces, &mut rep);
     }
 
     // Output: referenced vertices in order.
@@ -340,14 +345,74 @@ impl Uf {
     }
 }
 
+/// Removes faces that lie folded flat onto another face of the same non-manifold edge (their
+/// third corners on the same side of the edge, in the same plane): an overlapping copy of the
+/// surface there, as retriangulated patches leave them. Cutting such an edge instead would keep
+/// both layers, and they overlap again once the cut is welded. Of each overlapping pair the face
+/// with more non-manifold edges goes (the cover lying across the others), the later one on a tie.
+fn remove_overlapping(pos: &[DVec3], faces: &mut Vec<Vec<u32>>, rep: &mut RepairReport) {
+    // The faces fold onto each other within 10° (their other corners' directions from the
+    // edge): a surface continues across an edge; a fold that sharp is a second layer.
+    const SAME_SIDE_COS: f64 = 0.984_807_7;
+    let e = edge_table(faces);
+    let spans = groups(&e, |x| (x.0, x.1));
+    let mut nm_edges = vec![0u32; faces.len()];
+    for &(s, t) in &spans {
+        if t - s > 2 {
+            rep.non_manifold_edges += 1;
+            for x in &e[s..t] {
+                nm_edges[x.2 as usize] += 1;
+            }
+        }
+    }
+    let mut drop = vec![false; faces.len()];
+    for &(s, t) in &spans {
+        if t - s <= 2 {
+            continue;
+        }
+        let (lo, hi) = (e[s].0, e[s].1);
+        let a = pos[lo as usize];
+        let axis = (pos[hi as usize] - a).normalize_or_zero();
+        // Direction from the edge to the face's other corners, across the edge.
+        let side = |f: u32| -> DVec3 {
+            let f = &faces[f as usize];
+            let others: Vec<DVec3> = f
+                .iter()
+                .filter(|&&v| v != lo && v != hi)
+                .map(|&v| pos[v as usize])
+                .collect();
+            let d = others.iter().sum::<DVec3>() / others.len().max(1) as f64 - a;
+            (d - axis * d.dot(axis)).normalize_or_zero()
+        };
+        let g = &e[s..t];
+        for i in 0..g.len() {
+            for j in i + 1..g.len() {
+                let (f, h) = (g[i].2, g[j].2);
+                if f == h || drop[f as usize] || drop[h as usize] {
+                    continue;
+                }
+                if side(f).dot(side(h)) > SAME_SIDE_COS {
+                    let worse = match nm_edges[f as usize].cmp(&nm_edges[h as usize]) {
+                        std::cmp::Ordering::Greater => f,
+                        std::cmp::Ordering::Less => h,
+                        std::cmp::Ordering::Equal => f.max(h),
+                    };
+                    drop[worse as usize] = true;
+                }
+            }
+        }
+    }
+    let removed = drop.iter().filter(|&&d| d).count();
+    if removed > 0 {
+        rep.overlapping_faces_removed += removed;
+        let mut k = drop.iter();
+        faces.retain(|_| !*k.next().unwrap_or(&false));
+    }
+}
+
 /// Cuts non-manifold edges and splits multi-fan vertices (see the module docs).
-fn split_non_manifold(
-    pos: &mut Vec<DVec3>,
-    faces: &mut Vec<Vec<u32>>,
-    rep: &mut RepairReport,
-    count_edges: bool,
-) {
-    for _round in 0..3 {
+fn split_non_manifold(pos: &mut Vec<DVec3>, faces: &mut Vec<Vec<u32>>, rep: &mut RepairReport) {
+    for _ in 0..3 {
         let e = edge_table(faces);
         let mut corner_base = Vec::with_capacity(faces.len() + 1);
         let mut acc = 0u32;
@@ -360,13 +425,11 @@ fn split_non_manifold(
             corner_base[f as usize] + k as u32
         };
         let mut uf = Uf((0..acc).collect());
-        let mut bad_edges = 0;
         for (s, t) in groups(&e, |x| (x.0, x.1)) {
             let g = &e[s..t];
             let pairs: Vec<(u32, u32)> = if g.len() == 2 {
                 vec![(g[0].2, g[1].2)]
             } else if g.len() > 2 {
-                bad_edges += 1;
                 // Glue the first forward face to the first backward face.
                 match (g.iter().find(|x| x.3), g.iter().find(|x| !x.3)) {
                     (Some(a), Some(b)) => vec![(a.2, b.2)],
@@ -380,9 +443,6 @@ fn split_non_manifold(
                 uf.union(corner(f, a), corner(h, a));
                 uf.union(corner(f, b), corner(h, b));
             }
-        }
-        if count_edges && _round == 0 {
-            rep.non_manifold_edges += bad_edges;
         }
         // One vertex per (vertex, fan root).
         let mut keyed: Vec<(u32, u32, u32)> = Vec::with_capacity(acc as usize);

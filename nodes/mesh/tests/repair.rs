@@ -132,6 +132,35 @@ fn faces_touching_at_a_copied_corner_do_not_cross() {
 }
 
 #[test]
+fn a_layer_folded_onto_a_non_manifold_edge_is_removed() {
+    // Edge 0–1 has three faces: one on each side, and a third lying flat on the first (its
+    // corner on the same side, in the same plane), as an overlapping retriangulation leaves.
+    let p = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.3, 1.0, 0.0),
+        DVec3::new(0.5, -1.0, 0.0),
+        DVec3::new(0.6, 0.4, 0.0),
+    ];
+    let m = Mesh {
+        positions: p,
+        faces: Faces::from_triangles(&[[0, 1, 2], [1, 0, 3], [0, 1, 4]]),
+        ..Default::default()
+    };
+    let opts = RepairOptions {
+        min_component_faces: 0,
+        min_component_area: 0.0,
+        max_hole_edges: 0,
+        ..Default::default()
+    };
+    let (out, rep) = repair(&m, &opts).unwrap();
+    assert_eq!(rep.non_manifold_edges, 1, "{rep:?}");
+    assert_eq!(rep.overlapping_faces_removed, 1, "{rep:?}");
+    assert_eq!(out.face_count(), 2);
+    assert_clean(&out);
+}
+
+#[test]
 fn empty_stays_empty_and_nan_is_an_error() {
     let (out, _) = repair(&Mesh::default(), &RepairOptions::default()).unwrap();
     assert_eq!(out.face_count(), 0);
