@@ -501,6 +501,28 @@ fn fertility_genus_four() {
     assert_eq!(encode_mesh(&out), encode_mesh(&again));
 }
 
+#[test]
+fn armadillo_two_splits_leave_no_fold() {
+    // Squashed quads bent over the rim of its thin ear folded 51 faces before the fold
+    // collapses; smoothing alone could not unfold them.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/meshes/armadillo_libigl.obj");
+    if !path.exists() {
+        eprintln!("skipped: ../shared/data not present");
+        return;
+    }
+    let m = montedoro_geom::io::read_mesh(&path).expect("read");
+    let o = QuadRemeshOptions {
+        target_faces: 40_000,
+        subdivisions: 2,
+        ..Default::default()
+    };
+    let (out, rep) = quad_remesh(&m, &o).expect("remesh");
+    assert_eq!(rep.folded_faces, 0, "{rep:?}");
+    assert_eq!(rep.quad_share, 1.0);
+    check_sound(&m, &out, 40_000, 0.03);
+}
+
 fn noisy(mut m: Mesh, amp: f64, seed: u64) -> Mesh {
     let mut rng = Rng::new(seed);
     for p in &mut m.positions {

@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("QuadRemesh", 4)
+        NodeSpec::new("QuadRemesh", 5)
             .name("Quad remesh")
             .category("Mesh")
             .doc("Remeshes into quads aligned to principal curvature and sharp creases, at a target face count, with adaptive density like Rhino's adaptive size (0 = uniform, 100 = small quads where curvature is high). Closed stays closed; open boundaries and creases are kept; deterministic.")
@@ -35,8 +35,15 @@ pub fn node() -> Arc<dyn NodeType> {
                 serde_json::json!({
                     "faces": r.faces, "quads": r.quads, "triangles": r.triangles, "quad_share": r.quad_share,
                     "valence4_share": r.valence4_share, "singularities": r.singularities, "method": format!("{:?}", r.method), "subdivisions": r.subdivisions,
+                    "folded_faces": r.folded_faces,
                 }),
             );
+            if r.folded_faces > 0 {
+                ctx.warn(format!(
+                    "{} faces stay folded against the input (parts thinner than the quads there); more faces or subdivisions 1 follow them better",
+                    r.folded_faces
+                ));
+            }
             Ok(Outputs::new().with("mesh", MeshValue(out)))
         },
     )

@@ -173,6 +173,9 @@ pub struct QuadRemeshReport {
     /// Splits of the paired layout that were used (fewer than asked when thin parts would have
     /// pushed the count past the target; 0 for quad-dominant output).
     pub subdivisions: u32,
+    /// Faces still folded against the input (normal opposing the surface under them, or a
+    /// corner with a non-positive Jacobian) after untangling and fold collapses.
+    pub folded_faces: usize,
     /// Time per phase.
     pub times: PhaseTimes,
 }
@@ -649,37 +652,40 @@ fn surface_normal_near(bvh: &TriangleBvh, c: DVec3, r: f64) -> DVec3 {
 /// Jacobian (the cross product of its two sides, against the surface normal or the quad's own) is not positive:
 /// bow-ties and darts, which shell solvers reject and which make the mesh cross itself.
 fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
-    let faces: Vec<&[u32]> = poly.faces.iter().collect();
-    faces
-        .par_iter()
-        .enumerate()
-        .filter_map(|(fi, f)| {
-            let c = f.iter().map(|&v| poly.pos[v as usize]).sum::<DVec3>() / f.len() as f64;
-            let r = f
-                .iter()
-                .map(|&v| poly.pos[v as usize].distance(c))
-                .fold(0.0, f64::max);
-            let n = newell(&poly.pos, f);
-            let ns = surface_normal_near(bvh, c, r);
-            let k = f.len();
-            let bad_corner = k == 4
-                && (0..k).any(|i| {
-                    let p = poly.pos[f[i] as usize];
-                    let next = poly.pos[f[(i + 1) % k] as usize] - p;
-                    let prev = poly.pos[f[(i + k - 1) % k] as usize] - p;
-                    // Against the surface, and against the quad's own normal: at a crease the
-                    // surface normal is the mean of both sides and misses a dart there.
-                    let j = next.cross(prev);
-                    j.dot(ns) <= 0.0 || j.dot(n) <= 0.0
-                });
-            (n.dot(ns) <= 0.0 || bad_corner).then_some(fi)
-        })
+    (0..poly.faces.len())
+        .into_par_iter()
+        .filter(|&fi| face_folded(poly, bvh, fi))
         .collect()
 }
 
+/// Whether face `fi` opposes the surface under it or has a corner whose Jacobian is not
+/// positive (see [`folded_faces`]).
+fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
+    let f = poly.faces.face(fi);
+    let c = f.iter().map(|&v| poly.pos[v as usize]).sum::<DVec3>() / f.len() as f64;
+    let r = f
+        .iter()
+        .map(|&v| poly.pos[v as usize].distance(c))
+        .fold(0.0, f64::max);
+    let n = newell(&poly.pos, f);
+    let ns = surface_normal_near(bvh, c, r);
+    let k = f.len();
+    let bad_corner = k == 4
+        && (0..k).any(|i| {
+            let p = poly.pos[f[i] as usize];
+            let next = poly.pos[f[(i + 1) % k] as usize] - p;
+            let prev = poly.pos[f[(i + k - 1) % k] as usize] - p;
+            // Against the surface, and against the quad's own normal: at a crease the
+            // surface normal is the mean of both sides and misses a dart there.
+            let j = next.cross(prev);
+            j.dot(ns) <= 0.0 || j.dot(n) <= 0.0
+        });
+    n.dot(ns) <= 0.0 || bad_corner
+}
+
 /// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
-/// opposes the surface, a few rounds at most.
-fn untangle(poly: &mut Poly, surface: &Surface<'_>) {
+/// opposes the surface, a few rounds at most. Returns the faces still folded.
+fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
     let n = poly.pos.len();
     let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
     for f in poly.faces.iter() {
@@ -693,8 +699,14 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) {
         l.sort_unstable();
         l.dedup();
     }
+    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (fi, f) in poly.faces.iter().enumerate() {
+        for &v in f {
+            faces_of[v as usize].push(fi as u32);
+        }
+    }
+    let mut bad = folded_faces(poly, surface.bvh);
     for round in 0..10 {
-        let bad = folded_faces(poly, surface.bvh);
         if bad.is_empty() {
             break;
         }
@@ -734,10 +746,156 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) {
                 (v, surface.project_facing(c, facing).unwrap_or(p))
             })
             .collect();
+        // Only faces around a moved vertex can change.
+        let mut recheck: Vec<usize> = moved
+            .iter()
+            .flat_map(|&(v, _)| faces_of[v as usize].iter().map(|&f| f as usize))
+            .chain(bad.iter().copied())
+            .collect();
         for (v, p) in moved {
             poly.pos[v as usize] = p;
         }
+        recheck.sort_unstable();
+        recheck.dedup();
+        bad = recheck
+            .into_par_iter()
+            .filter(|&f| face_folded(poly, surface.bvh, f))
+            .collect();
     }
+    bad
+}
+
+/// Removes folded quads that smoothing could not unfold (squashed quads bent over the rim of a
+/// part thinner than them) by merging the corners of their short diagonal, which keeps the mesh
+/// pure quad: a fold becomes a singular vertex. Only smooth corners merge, never two whose
+/// quads share another edge or vertex (that would pinch the mesh), and never where a side
+/// corner has three edges (it would be left with two). Returns the quads removed.
+fn collapse_folds(poly: &mut Poly, surface: &Surface<'_>, bad: &[usize]) -> usize {
+    let mut faces: Vec<Vec<u32>> = poly.faces.iter().map(<[u32]>::to_vec).collect();
+    let mut removed = 0;
+    {
+        let mut around: Vec<Vec<u32>> = vec![Vec::new(); poly.pos.len()];
+        for (fi, f) in faces.iter().enumerate() {
+            for &v in f {
+                around[v as usize].push(fi as u32);
+            }
+        }
+        let mut touched = vec![false; poly.pos.len()];
+        let mut done = 0;
+        for &fi in bad {
+            let f = faces[fi].clone();
+            if f.len() != 4 || f.iter().any(|&v| touched[v as usize]) {
+                continue;
+            }
+            let d = |i: usize| poly.pos[f[i] as usize].distance(poly.pos[f[i + 2] as usize]);
+            let short = if d(0) <= d(1) { 0 } else { 1 };
+            // Only a squashed quad (a diagonal no longer than its mean side) goes: merging the
+            // corners of a full one cuts across the part it folds over (on a coarse statue that
+            // doubled the worst cloud distance).
+            let side = (0..4)
+                .map(|i| poly.pos[f[i] as usize].distance(poly.pos[f[(i + 1) % 4] as usize]))
+                .sum::<f64>()
+                / 4.0;
+            let Some((a, b, c, e)) = [short, 1 - short]
+                .into_iter()
+                .filter(|&k| d(k) <= side)
+                .find_map(|k| fold_collapse_plan(poly, &faces, &around, fi, k))
+            else {
+                continue;
+            };
+            if poly.class[a as usize] == SMOOTH {
+                let mid = 0.5 * (poly.pos[a as usize] + poly.pos[b as usize]);
+                let n = newell(&poly.pos, &f);
+                let facing = surface
+                    .bvh
+                    .closest(mid)
+                    .map_or(n, |h| surface.bvh.triangle_normal(h.triangle));
+                poly.pos[a as usize] = surface.project_facing(mid, facing).unwrap_or(mid);
+            }
+            for &g in &around[b as usize] {
+                for x in faces[g as usize].iter_mut() {
+                    if *x == b {
+                        *x = a;
+                    }
+                }
+            }
+            faces[fi].clear();
+            for v in [a, b, c, e] {
+                touched[v as usize] = true;
+            }
+            done += 1;
+        }
+        removed += done;
+        faces.retain(|f| !f.is_empty());
+    }
+    if removed > 0 {
+        let (pos, class, feat) = drop_unreferenced(&poly.pos, &poly.class, &poly.feat, &mut faces);
+        let mut flat = Faces::with_capacity(faces.len(), 4);
+        for f in &faces {
+            flat.push(f);
+        }
+        *poly = Poly {
+            pos,
+            faces: flat,
+            class,
+            feat,
+        };
+    }
+    removed
+}
+
+/// The merge of the corners of diagonal `k` (0: corners 0 and 2; 1: corners 1 and 3) of quad `fi`
+/// for [`collapse_folds`]: `(kept, removed, side, side)`, or `None` where it would pinch the
+/// mesh, leave a two-edged vertex or merge two feature vertices. A smooth corner merges into
+/// the other; a feature or corner vertex stays where it is (the crease keeps its line).
+fn fold_collapse_plan(
+    poly: &Poly,
+    faces: &[Vec<u32>],
+    around: &[Vec<u32>],
+    fi: usize,
+    k: usize,
+) -> Option<(u32, u32, u32, u32)> {
+    let f = &faces[fi];
+    let (a, b, c, e) = (f[k], f[k + 2], f[k + 1], f[(k + 3) % 4]);
+    let (a, b) = match (
+        poly.class[a as usize] == SMOOTH,
+        poly.class[b as usize] == SMOOTH,
+    ) {
+        (true, _) => (b, a),
+        (false, true) => (a, b),
+        (false, false) => return None,
+    };
+    // Neighbours of a and b (through faces other than f) must not meet.
+    let ring = |v: u32| -> Vec<u32> {
+        let mut r: Vec<u32> = around[v as usize]
+            .iter()
+            .filter(|&&g| g as usize != fi)
+            .flat_map(|&g| faces[g as usize].iter().copied())
+            .filter(|&w| w != v)
+            .collect();
+        r.sort_unstable();
+        r.dedup();
+        r
+    };
+    let (ra, rb) = (ring(a), ring(b));
+    let shared: Vec<u32> = ra.iter().copied().filter(|w| rb.contains(w)).collect();
+    if shared.iter().any(|&w| w != c && w != e) || shared.contains(&a) {
+        return None;
+    }
+    let edges = |v: u32| {
+        let mut r: Vec<u32> = around[v as usize]
+            .iter()
+            .flat_map(|&g| {
+                let g = &faces[g as usize];
+                let i = g.iter().position(|&x| x == v).unwrap_or(0);
+                [g[(i + 1) % g.len()], g[(i + g.len() - 1) % g.len()]]
+            })
+            .collect();
+        r.sort_unstable();
+        r.dedup();
+        r.len()
+    };
+    (edges(c) > 3 && edges(e) > 3).then_some((a, b, c, e))
 }
 
 /// Orientation field on the alive part of the working mesh, indexed like its vertices.
@@ -1015,7 +1173,14 @@ pub fn quad_remesh(
     // stays where it is and the relaxation brings it to the surface.
     project_split(&mut poly, &surface);
     relax_polys(&mut poly, &surface, opts.relax_iterations);
-    untangle(&mut poly, &surface);
+    // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
+    let mut bad = untangle(&mut poly, &surface);
+    for _ in 0..8 {
+        if bad.is_empty() || collapse_folds(&mut poly, &surface, &bad) == 0 {
+            break;
+        }
+        bad = untangle(&mut poly, &surface);
+    }
     times.relax = t4.elapsed().as_secs_f64();
 
     let out = Mesh {
@@ -1024,7 +1189,8 @@ pub fn quad_remesh(
         faces: poly.faces,
         ..Default::default()
     };
-    let report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
+    let mut report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
+    report.folded_faces = bad.len();
     Ok((out, report))
 }
 
@@ -1123,6 +1289,7 @@ fn summarize(
         } else {
             0
         },
+        folded_faces: 0,
         times,
     }
 }
