@@ -7,9 +7,9 @@
 //!    **duplicate faces** (same vertex set) are removed.
 //! 3. **Non-manifold edges** (3 or more faces): a face folded flat onto another face of the
 //!    edge (within 10°) is an overlapping layer and is removed; then the edge is cut: two faces
-//!    that traverse it in opposite directions stay glued, the others are detached. Then every vertex whose faces form
-//!    more than one fan gets one copy per fan, so each edge has at most two faces and each vertex
-//!    a single fan.
+//!    that traverse it in opposite directions stay glued, the others are detached. Then every
+//!    vertex whose faces form more than one fan gets one copy per fan, so each edge has at most
+//!    two faces and each vertex a single fan.
 //! 4. **Self-intersections** (non-adjacent triangles that cross, found with a [`TriangleBvh`])
 //!    are resolved by removing the crossing faces; the holes they leave are filled in step 7.
 //! 5. **Orientation** is made consistent by a breadth-first walk over each component; closed

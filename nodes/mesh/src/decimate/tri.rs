@@ -712,12 +712,12 @@ impl State {
 
     /// Decimates `blocks` slabs of the mesh in parallel until all but [`SEQUENTIAL_SHARE`] of
     /// the blocks' share of the reduction to `target` is done, then writes them back and
-    /// rebuilds the adjacency. The blocks take collapses in rounds of a common cost bound that grows each round, so the cheap
-    /// collapses go first everywhere, as they would in one queue; what is left (the frozen
-    /// seams between blocks and the last part of the reduction) runs on the whole mesh
-    /// afterwards. The slabs, the bounds and every block's order depend only on the mesh, so
-    /// the result is the same for any number of threads. Returns the faces alive and the
-    /// blocks' peak bytes.
+    /// rebuilds the adjacency. The blocks take collapses in rounds of a common cost bound that
+    /// grows each round, so the cheap collapses go first everywhere, as they would in one
+    /// queue; what is left (the frozen seams between blocks and the last part of the
+    /// reduction) runs on the whole mesh afterwards. The slabs, the bounds and every block's
+    /// order depend only on the mesh, so the result is the same for any number of threads.
+    /// Returns the faces alive and the blocks' peak bytes.
     fn reduce_in_blocks(
         &mut self,
         blocks: usize,
