@@ -338,6 +338,6 @@ fn full_density_statue_to_ten_percent_stays_on_the_surface() {
         .map(|p| bvh.closest(*p).unwrap().distance_squared.sqrt())
         .sum();
     let mean = sum / m.positions.len() as f64 / diag;
-    // Measured 1.15e-6 of the diagonal (pymeshlab 1.17e-6); refusing the collapses gave 3.3e-4.
+    // Measured 1.2e-6 of the diagonal (pymeshlab 1.2e-6); refusing the collapses gave 3.3e-4.
     assert!(mean < 1e-5, "mean distance {mean:e} of the diagonal");
 }

@@ -128,17 +128,10 @@ impl RadixKey for Entry {
 const WAIVE_QUALITY: u32 = 1 << 31;
 
 /// Cost factor of a collapse that would create a triangle below the quality floor: it goes back
-/// into the heap at this multiple of its cost (plus [`QUALITY_EDGE`] times its squared length),
-/// and is taken when nothing cheaper is left. Rejecting such collapses outright left only
-/// expensive ones elsewhere: on a sliver-rich marching-tetrahedra TIN at 10 % the mean distance
-/// grew 300×.
+/// into the heap at this multiple of its cost (plus a hundredth of its edge length, squared), and
+/// is taken when nothing cheaper is left. Rejecting such collapses outright left only expensive
+/// ones elsewhere: on a sliver-rich marching-tetrahedra TIN at 10 % the mean distance grew 300×.
 const QUALITY_PENALTY: f64 = 4.0;
-
-/// The penalised cost's term in the squared edge length, so that a flat (zero-cost) collapse
-/// below the quality floor still waits. At 1e-4 the 1.5 M-triangle statue's mean distance at
-/// 10 % was 1.21e-6 of the diagonal, at 1e-5 1.15e-6 (pymeshlab 1.17e-6); the real scans did not
-/// change.
-const QUALITY_EDGE: f64 = 1e-5;
 
 const ALIVE: u8 = 1;
 const BOUNDARY: u8 = 2;
@@ -612,7 +605,7 @@ impl State {
                 Err(Reject::Quality) => {
                     tally.rejected_quality += 1;
                     let edge = self.pos[a as usize].distance_squared(self.pos[b as usize]);
-                    let penalised = QUALITY_PENALTY * cost + QUALITY_EDGE * edge;
+                    let penalised = QUALITY_PENALTY * cost + 1e-4 * edge;
                     heap.push(Entry::new(penalised, a, b, t | WAIVE_QUALITY));
                 }
                 Err(Reject::Locked) => tally.rejected_locked += 1,
