@@ -3,8 +3,8 @@ real bunny, the open Sceaux facade and a damaged copy of the armadillo.
 
 Run: MONTEDORO_DECIMATE_CLI=path/to/decimate_cli .venv/bin/python tests/interop/bench_repair_peers.py [--quick]
 (--quick: only the holed bunny.) Without MONTEDORO_DECIMATE_CLI it uses
-target/release/examples/decimate_cli, building nodes/mesh/examples/decimate_cli.rs (release) when
-that is missing. Ours is `decimate_cli IN OUT --repair` (default RepairOptions). The peers:
+target/release/examples/decimate_cli, (re)built from nodes/mesh/examples/decimate_cli.rs (release)
+as bench_decimate_peers.py does. Ours is `decimate_cli IN OUT --repair` (default RepairOptions). The peers:
 pymeshfix `MeshFix(v, f).repair()` (fills every hole, keeps the largest component, removes
 self-intersections) and a pymeshlab cleaning chain (duplicate vertices and faces, null faces,
 unreferenced vertices, non-manifold edges by removing faces, non-manifold vertices by
@@ -45,16 +45,16 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-DATA = os.path.join(ROOT, "..", "shared", "data")
+import bench_decimate_peers as decimate_bench
+from bench_decimate_peers import DATA, load
+
 MESHES = [
     ("bunny-holes", "meshes/pymeshfix_StanfordBunny_holes.ply"),
     ("bun_zipper", "stanford_bunny/reconstruction/bun_zipper.ply"),
     ("sceaux-tin", "buildings/sceaux_castle_mesh_refine.ply"),
 ]
 DAMAGE_SOURCE = "meshes/armadillo_libigl.obj"
-TARGET = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
-CLI = os.environ.get("MONTEDORO_DECIMATE_CLI") or os.path.join(TARGET, "release", "examples", "decimate_cli")
+CLI = os.environ.get("MONTEDORO_DECIMATE_CLI") or decimate_bench.CLI
 MAX_HOLE_EDGES = 1000  # ours' default, and the maxholesize given to pymeshlab
 MAX_HOLE_DIAMETER = 0.25  # ours' default, fraction of the bounding-box diagonal
 OUTER_FRACTION = 0.5  # ours' default: a loop this wide (of the bbox diagonal) is an outer boundary
@@ -62,20 +62,8 @@ TOLERANCE = 1e-2  # input→result max distance, of the diagonal, called "surfac
 
 
 def build_cli():
-    if os.path.exists(CLI):
-        return
-    subprocess.run(
-        ["cargo", "build", "--release", "-q", "-p", "montedoro-mesh", "--example", "decimate_cli"],
-        cwd=ROOT,
-        check=True,
-    )
-
-
-def load(path):
-    import trimesh
-
-    m = trimesh.load(path, process=False, force="mesh")
-    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+    if "MONTEDORO_DECIMATE_CLI" not in os.environ:
+        decimate_bench.build_cli()
 
 
 def save(path, v, f):

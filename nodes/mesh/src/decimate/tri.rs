@@ -504,31 +504,10 @@ impl State {
 
     /// Rebuilds the reference lists from the alive faces.
     fn compact(&mut self) {
-        let n = self.pos.len();
-        self.vcount.iter_mut().for_each(|c| *c = 0);
-        for (f, t) in self.tris.iter().enumerate() {
-            if self.face_alive[f] {
-                for &v in t {
-                    self.vcount[v as usize] += 1;
-                }
-            }
-        }
-        let mut acc = 0u32;
-        for v in 0..n {
-            self.vstart[v] = acc;
-            acc += self.vcount[v];
-        }
-        self.refs.clear();
-        self.refs.resize(acc as usize, 0);
-        let mut fill = self.vstart.clone();
-        for (f, t) in self.tris.iter().enumerate() {
-            if self.face_alive[f] {
-                for &v in t {
-                    self.refs[fill[v as usize] as usize] = f as u32;
-                    fill[v as usize] += 1;
-                }
-            }
-        }
+        let (vstart, vcount, refs) = vertex_faces(self.pos.len(), &self.tris, &self.face_alive);
+        self.vstart = vstart;
+        self.vcount = vcount;
+        self.refs = refs;
     }
 
     fn all_entries(&self) -> Vec<Entry> {
@@ -656,26 +635,8 @@ impl State {
             .iter()
             .map(|&f| self.tris[f as usize].map(|v| v - lo))
             .collect();
-        let mut vcount = vec![0u32; n];
-        for t in &tris {
-            for &v in t {
-                vcount[v as usize] += 1;
-            }
-        }
-        let mut vstart = vec![0u32; n];
-        let mut acc = 0u32;
-        for v in 0..n {
-            vstart[v] = acc;
-            acc += vcount[v];
-        }
-        let mut refs = vec![0u32; acc as usize];
-        let mut fill = vstart.clone();
-        for (f, t) in tris.iter().enumerate() {
-            for &v in t {
-                refs[fill[v as usize] as usize] = f as u32;
-                fill[v as usize] += 1;
-            }
-        }
+        let face_alive = vec![true; tris.len()];
+        let (vstart, vcount, refs) = vertex_faces(n, &tris, &face_alive);
         let range = lo as usize..hi as usize;
         let flags = self.flags[range.clone()]
             .iter()
@@ -686,7 +647,7 @@ impl State {
         let state = State {
             pos: self.pos[range.clone()].to_vec(),
             centre: self.centre,
-            face_alive: vec![true; tris.len()],
+            face_alive,
             tris,
             vstart,
             vcount,
@@ -837,6 +798,32 @@ impl State {
     }
 }
 
+/// Vertex → face references of the alive faces in compact arrays: `(start, count, refs)`, each
+/// vertex's faces a run `refs[start..start + count]` in face order.
+fn vertex_faces(n: usize, tris: &[[u32; 3]], alive: &[bool]) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+    let mut count = vec![0u32; n];
+    for (t, _) in tris.iter().zip(alive).filter(|x| *x.1) {
+        for &v in t {
+            count[v as usize] += 1;
+        }
+    }
+    let mut start = vec![0u32; n];
+    let mut acc = 0u32;
+    for (s, c) in start.iter_mut().zip(&count) {
+        *s = acc;
+        acc += c;
+    }
+    let mut refs = vec![0u32; acc as usize];
+    let mut fill = start.clone();
+    for (f, (t, _)) in tris.iter().zip(alive).enumerate().filter(|x| *x.1.1) {
+        for &v in t {
+            refs[fill[v as usize] as usize] = f as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (start, count, refs)
+}
+
 /// Single fan test: the faces of `v` are connected through edges at `v`.
 fn single_fan(
     v: u32,
@@ -915,29 +902,7 @@ fn decimate_in_blocks(
         bbox.center()
     };
 
-    // Vertex → face references.
-    let mut vcount = vec![0u32; nv];
-    for t in &tris {
-        for &v in t {
-            vcount[v as usize] += 1;
-        }
-    }
-    let mut vstart = vec![0u32; nv];
-    let mut acc = 0u32;
-    for v in 0..nv {
-        vstart[v] = acc;
-        acc += vcount[v];
-    }
-    let mut refs = vec![0u32; acc as usize];
-    {
-        let mut fill = vstart.clone();
-        for (f, t) in tris.iter().enumerate() {
-            for &v in t {
-                refs[fill[v as usize] as usize] = f as u32;
-                fill[v as usize] += 1;
-            }
-        }
-    }
+    let (vstart, vcount, refs) = vertex_faces(nv, &tris, &vec![true; nf]);
     let mut flags = vec![ALIVE; nv];
     // Faces with a repeated corner freeze their vertices.
     for t in &tris {

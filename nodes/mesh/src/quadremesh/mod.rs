@@ -772,63 +772,59 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
 /// corner has three edges (it would be left with two). Returns the quads removed.
 fn collapse_folds(poly: &mut Poly, surface: &Surface<'_>, bad: &[usize]) -> usize {
     let mut faces: Vec<Vec<u32>> = poly.faces.iter().map(<[u32]>::to_vec).collect();
-    let mut removed = 0;
-    {
-        let mut around: Vec<Vec<u32>> = vec![Vec::new(); poly.pos.len()];
-        for (fi, f) in faces.iter().enumerate() {
-            for &v in f {
-                around[v as usize].push(fi as u32);
-            }
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); poly.pos.len()];
+    for (fi, f) in faces.iter().enumerate() {
+        for &v in f {
+            around[v as usize].push(fi as u32);
         }
-        let mut touched = vec![false; poly.pos.len()];
-        let mut done = 0;
-        for &fi in bad {
-            let f = faces[fi].clone();
-            if f.len() != 4 || f.iter().any(|&v| touched[v as usize]) {
-                continue;
-            }
-            let d = |i: usize| poly.pos[f[i] as usize].distance(poly.pos[f[i + 2] as usize]);
-            let short = if d(0) <= d(1) { 0 } else { 1 };
-            // Only a squashed quad (a diagonal no longer than its mean side) goes: merging the
-            // corners of a full one cuts across the part it folds over (on a coarse statue that
-            // doubled the worst cloud distance).
-            let side = (0..4)
-                .map(|i| poly.pos[f[i] as usize].distance(poly.pos[f[(i + 1) % 4] as usize]))
-                .sum::<f64>()
-                / 4.0;
-            let Some((a, b, c, e)) = [short, 1 - short]
-                .into_iter()
-                .filter(|&k| d(k) <= side)
-                .find_map(|k| fold_collapse_plan(poly, &faces, &around, fi, k))
-            else {
-                continue;
-            };
-            if poly.class[a as usize] == SMOOTH {
-                let mid = 0.5 * (poly.pos[a as usize] + poly.pos[b as usize]);
-                let n = newell(&poly.pos, &f);
-                let facing = surface
-                    .bvh
-                    .closest(mid)
-                    .map_or(n, |h| surface.bvh.triangle_normal(h.triangle));
-                poly.pos[a as usize] = surface.project_facing(mid, facing).unwrap_or(mid);
-            }
-            for &g in &around[b as usize] {
-                for x in faces[g as usize].iter_mut() {
-                    if *x == b {
-                        *x = a;
-                    }
+    }
+    let mut touched = vec![false; poly.pos.len()];
+    let mut removed = 0;
+    for &fi in bad {
+        let f = faces[fi].clone();
+        if f.len() != 4 || f.iter().any(|&v| touched[v as usize]) {
+            continue;
+        }
+        let d = |i: usize| poly.pos[f[i] as usize].distance(poly.pos[f[i + 2] as usize]);
+        let short = if d(0) <= d(1) { 0 } else { 1 };
+        // Only a squashed quad (a diagonal no longer than its mean side) goes: merging the
+        // corners of a full one cuts across the part it folds over (on a coarse statue that
+        // doubled the worst cloud distance).
+        let side = (0..4)
+            .map(|i| poly.pos[f[i] as usize].distance(poly.pos[f[(i + 1) % 4] as usize]))
+            .sum::<f64>()
+            / 4.0;
+        let Some((a, b, c, e)) = [short, 1 - short]
+            .into_iter()
+            .filter(|&k| d(k) <= side)
+            .find_map(|k| fold_collapse_plan(poly, &faces, &around, fi, k))
+        else {
+            continue;
+        };
+        if poly.class[a as usize] == SMOOTH {
+            let mid = 0.5 * (poly.pos[a as usize] + poly.pos[b as usize]);
+            let n = newell(&poly.pos, &f);
+            let facing = surface
+                .bvh
+                .closest(mid)
+                .map_or(n, |h| surface.bvh.triangle_normal(h.triangle));
+            poly.pos[a as usize] = surface.project_facing(mid, facing).unwrap_or(mid);
+        }
+        for &g in &around[b as usize] {
+            for x in faces[g as usize].iter_mut() {
+                if *x == b {
+                    *x = a;
                 }
             }
-            faces[fi].clear();
-            for v in [a, b, c, e] {
-                touched[v as usize] = true;
-            }
-            done += 1;
         }
-        removed += done;
-        faces.retain(|f| !f.is_empty());
+        faces[fi].clear();
+        for v in [a, b, c, e] {
+            touched[v as usize] = true;
+        }
+        removed += 1;
     }
     if removed > 0 {
+        faces.retain(|f| !f.is_empty());
         let (pos, class, feat) = drop_unreferenced(&poly.pos, &poly.class, &poly.feat, &mut faces);
         let mut flat = Faces::with_capacity(faces.len(), 4);
         for f in &faces {
