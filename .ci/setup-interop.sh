@@ -24,7 +24,7 @@ stamp=.venv/.montedoro-interop-v1
 if [ ! -f "$stamp" ]; then
   echo "setup-interop: creating .venv with ${PY_PACKAGES[*]}"
   python3 -m venv .venv
-  .venv/bin/pip install -q --disable-pip-version-check "${PY_PACKAGES[@]}"
+  .venv/bin/pip install -q --no-cache-dir --disable-pip-version-check "${PY_PACKAGES[@]}"
   touch "$stamp"
 fi
 .venv/bin/python -c "import ifcopenshell, OCP, gmsh, open3d, laspy, pymeshlab, fast_simplification, trimesh, geomdl, pymeshfix" \
