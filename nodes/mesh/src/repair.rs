@@ -22,8 +22,9 @@
 //!    with a minimum-area triangulation (Liepa 2003), refined to the loop's edge length and
 //!    faired by umbrella smoothing of the new vertices. The longest loop of a component is its
 //!    outer boundary (a façade's edge) and is never filled when its diameter is at least
-//!    [`RepairOptions::outer_boundary_fraction`] of the component's size. Patches are
-//!    triangles, also in quad meshes.
+//!    [`RepairOptions::outer_boundary_fraction`] of the component's size. In a pure quad mesh
+//!    the patch is quads instead (rings inward closed by a ladder, faired the same way), with
+//!    one triangle where the loop is odd.
 
 use crate::topology::{canonicalize, tri_normal};
 use glam::DVec3;
@@ -215,8 +216,9 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
     orient(&pos, &mut faces, &mut rep);
     // 6. Small components.
     drop_small_components(&pos, &mut faces, opts, &mut rep);
-    // 7. Holes.
-    fill_holes(&mut pos, &mut faces, opts, diag, &mut rep);
+    // 7. Holes (quad patches where every face is a quad).
+    let quads = !faces.is_empty() && faces.iter().all(|f| f.len() == 4);
+    fill_holes(&mut pos, &mut faces, opts, diag, quads, &mut rep);
     if rep.holes_filled > 0 {
         split_non_manifold(&mut pos, &mut faces, &mut rep);
     }
@@ -745,6 +747,7 @@ fn fill_holes(
     faces: &mut Vec<Vec<u32>>,
     opts: &RepairOptions,
     diag: f64,
+    quads: bool,
     rep: &mut RepairReport,
 ) {
     let loops = boundary_loops(faces);
@@ -798,10 +801,187 @@ fn fill_holes(
             continue;
         }
         let (nf0, nv0) = (faces.len(), pos.len());
-        fill_one(pos, faces, lp, &mut edges);
+        if quads {
+            fill_quads(pos, faces, lp, &mut edges);
+        } else {
+            fill_one(pos, faces, lp, &mut edges);
+        }
         rep.holes_filled += 1;
         rep.patch_faces += faces.len() - nf0;
         rep.patch_vertices += pos.len() - nv0;
+    }
+}
+
+/// Quad patch of the loop, for quad meshes: rings of quads inward (about one per mean edge
+/// of the loop's radius), closed by a ladder of quads across the innermost ring, then umbrella
+/// fairing of the new vertices. An even loop gets only quads; an odd one ends its ladder in one
+/// triangle (no all-quad patch of an odd loop exists without splitting an edge of the mesh
+/// around it, which would turn a neighbouring quad into a pentagon). A small loop whose
+/// ladder can run across it without repeating a mesh edge takes no ring.
+fn fill_quads(
+    pos: &mut Vec<DVec3>,
+    faces: &mut Vec<Vec<u32>>,
+    lp: &[u32],
+    edges: &mut std::collections::HashSet<(u32, u32)>,
+) {
+    let n = lp.len();
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let p: Vec<DVec3> = lp.iter().map(|&v| pos[v as usize]).collect();
+    let centre = p.iter().copied().sum::<DVec3>() / n as f64;
+    let mean_edge = (0..n).map(|k| p[k].distance(p[(k + 1) % n])).sum::<f64>() / n as f64;
+    let radius = p.iter().map(|q| q.distance(centre)).sum::<f64>() / n as f64;
+    // Rungs of a ladder over `ring` starting at offset `s`: (i, j) positions in the ring.
+    let rungs = |m: usize, s: usize| -> Vec<(usize, usize)> {
+        (1..m.div_ceil(2) - usize::from(m.is_multiple_of(2)))
+            .map(|i| ((s + i) % m, (s + m - 1 - i) % m))
+            .filter(|(a, b)| a != b)
+            .collect()
+    };
+    // The ladder offset with the shortest rungs, none of them an existing mesh edge.
+    let ladder = |ring: &[u32], pos: &[DVec3], edges: &std::collections::HashSet<(u32, u32)>| {
+        let m = ring.len();
+        (0..m.div_ceil(2))
+            .filter(|&s| {
+                rungs(m, s)
+                    .iter()
+                    .all(|&(a, b)| !edges.contains(&key(ring[a], ring[b])))
+            })
+            .map(|s| {
+                let len: f64 = rungs(m, s)
+                    .iter()
+                    .map(|&(a, b)| pos[ring[a] as usize].distance(pos[ring[b] as usize]))
+                    .sum();
+                (len, s)
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
+            .map(|(_, s)| s)
+    };
+    let mut rings = ((radius / mean_edge.max(f64::MIN_POSITIVE)).round() as usize)
+        .saturating_sub(1)
+        .min(8);
+    if rings == 0 && (n > 8 || ladder(lp, pos, edges).is_none()) {
+        rings = 1;
+    }
+    // The triangle patch of the same loop is the fair surface the quad patch's vertices are
+    // projected onto at the end (umbrella fairing of the quads alone sags further: their
+    // rings have fewer vertices than the refined triangles).
+    let reference = (rings > 0).then(|| triangle_patch(pos, lp, edges));
+    let mut patch: Vec<Vec<u32>> = Vec::new();
+    let mut new_vertices: Vec<u32> = Vec::new();
+    let mut outer: Vec<u32> = lp.to_vec();
+    for r in 1..=rings {
+        let t = r as f64 / (rings + 1) as f64;
+        let inner: Vec<u32> = p
+            .iter()
+            .map(|&q| {
+                pos.push(q.lerp(centre, t));
+                let v = pos.len() as u32 - 1;
+                new_vertices.push(v);
+                v
+            })
+            .collect();
+        // The loop's order is the hole's order, which the patch faces follow.
+        for k in 0..n {
+            let k1 = (k + 1) % n;
+            patch.push(vec![outer[k], outer[k1], inner[k1], inner[k]]);
+        }
+        outer = inner;
+    }
+    // New ring vertices share no mesh edge, so any offset fits there.
+    let s = ladder(&outer, pos, edges).unwrap_or(0);
+    let at = |i: usize| outer[(s + i) % n];
+    let mut i = 0;
+    while i + 3 < n - i {
+        patch.push(vec![at(i), at(i + 1), at(n - 2 - i), at(n - 1 - i)]);
+        i += 1;
+    }
+    if n - 2 * i == 3 {
+        patch.push(vec![at(i), at(i + 1), at(i + 2)]);
+    }
+    // Umbrella fairing of the ring vertices (the loop fixed).
+    if !new_vertices.is_empty() {
+        let mut nbrs: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+        for f in &patch {
+            for k in 0..f.len() {
+                let (a, b) = (f[k], f[(k + 1) % f.len()]);
+                nbrs.entry(a).or_default().push(b);
+                nbrs.entry(b).or_default().push(a);
+            }
+        }
+        for l in nbrs.values_mut() {
+            l.sort_unstable();
+            l.dedup();
+        }
+        for _ in 0..30 {
+            for &v in &new_vertices {
+                if let Some(ns) = nbrs.get(&v) {
+                    let avg = ns.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / ns.len() as f64;
+                    pos[v as usize] = pos[v as usize].lerp(avg, 0.5);
+                }
+            }
+        }
+    }
+    if let Some(bvh) = reference
+        .as_ref()
+        .and_then(|m| (!m.faces.is_empty()).then(|| montedoro_geom::spatial::TriangleBvh::new(m)))
+    {
+        for &v in &new_vertices {
+            if let Some(hit) = bvh.closest(pos[v as usize]) {
+                pos[v as usize] = hit.point;
+            }
+        }
+    }
+    for f in &patch {
+        for k in 0..f.len() {
+            edges.insert(key(f[k], f[(k + 1) % f.len()]));
+        }
+    }
+    faces.extend(patch);
+}
+
+/// The faired triangle patch [`fill_one`] would make for `lp`, as a mesh of its own; `pos` and
+/// `edges` come back as they were.
+fn triangle_patch(
+    pos: &mut Vec<DVec3>,
+    lp: &[u32],
+    edges: &mut std::collections::HashSet<(u32, u32)>,
+) -> Mesh {
+    let nv = pos.len();
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut tris: Vec<Vec<u32>> = Vec::new();
+    fill_one(pos, &mut tris, lp, edges);
+    let n = lp.len();
+    let loop_edges: std::collections::HashSet<(u32, u32)> =
+        (0..n).map(|k| key(lp[k], lp[(k + 1) % n])).collect();
+    for t in &tris {
+        for k in 0..3 {
+            let e = key(t[k], t[(k + 1) % 3]);
+            if !loop_edges.contains(&e) {
+                edges.remove(&e);
+            }
+        }
+    }
+    // Compacted to the patch's vertices.
+    let mut index: std::collections::BTreeMap<u32, u32> = Default::default();
+    let mut positions = Vec::new();
+    let mut faces = Faces::new();
+    for t in &tris {
+        let f: Vec<u32> = t
+            .iter()
+            .map(|&v| {
+                *index.entry(v).or_insert_with(|| {
+                    positions.push(pos[v as usize]);
+                    positions.len() as u32 - 1
+                })
+            })
+            .collect();
+        faces.push(&f);
+    }
+    pos.truncate(nv);
+    Mesh {
+        positions,
+        faces,
+        ..Default::default()
     }
 }
 

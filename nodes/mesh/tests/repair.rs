@@ -88,6 +88,79 @@ fn welds_splits_fins_and_fills() {
     assert!(out.face_count() >= 2);
 }
 
+/// A closed quad torus (major radius 2, minor 0.5), `nu` × `nv` quads; faces row by row.
+fn quad_torus(nu: u32, nv: u32) -> Mesh {
+    let id = |i: u32, j: u32| (i % nu) * nv + (j % nv);
+    let mut pos = Vec::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            let (u, v) = (
+                i as f64 * std::f64::consts::TAU / nu as f64,
+                j as f64 * std::f64::consts::TAU / nv as f64,
+            );
+            let r = 2.0 + 0.5 * v.cos();
+            pos.push(DVec3::new(r * u.cos(), r * u.sin(), 0.5 * v.sin()));
+        }
+    }
+    let mut faces = Faces::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            faces.push(&[id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    Mesh {
+        positions: pos,
+        faces,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn holes_in_a_quad_mesh_get_quad_patches() {
+    let m = quad_torus(48, 16);
+    let nv = 16;
+    let at = |i: u32, j: u32| (i * nv + j) as usize;
+    // One quad (a 4-loop), three in a row (8), and a 4 × 4 block (a 16-loop, which takes rings).
+    let mut gone = vec![at(2, 3)];
+    gone.extend((0..3).map(|k| at(10 + k, 5)));
+    gone.extend((0..16).map(|k| at(20 + k / 4, 8 + k % 4)));
+    let faces: Vec<Vec<u32>> = m
+        .faces
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| !gone.contains(f))
+        .map(|(_, f)| f.to_vec())
+        .collect();
+    let holed = rebuild(&m, &faces);
+    let (out, rep) = repair(&holed, &RepairOptions::default()).unwrap();
+    assert_eq!(rep.holes_filled, 3);
+    assert_clean(&out);
+    let s = mesh_stats(&out).unwrap();
+    assert_eq!((s.boundary_edges, s.genus), (0, Some(1)));
+    assert!(out.faces.iter().all(|f| f.len() == 4), "all quads");
+    // The patches are as fair as the triangle patches of the same holes: no vertex further
+    // from the torus (a membrane over the 16-loop sags by up to its sagitta, about 0.19).
+    let off_torus = |m: &Mesh| {
+        m.positions
+            .iter()
+            .map(|p| {
+                let ring = DVec3::new(p.x, p.y, 0.0).normalize() * 2.0;
+                (p.distance(ring) - 0.5).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let tris: Vec<Vec<u32>> = faces
+        .iter()
+        .flat_map(|f| [vec![f[0], f[1], f[2]], vec![f[0], f[2], f[3]]])
+        .collect();
+    let (tri_out, _) = repair(&rebuild(&m, &tris), &RepairOptions::default()).unwrap();
+    let (q, t) = (off_torus(&out), off_torus(&tri_out));
+    assert!(
+        q <= 1.1 * t + 1e-3,
+        "quad patches {q}, triangle patches {t}"
+    );
+}
+
 #[test]
 fn faces_touching_at_a_copied_corner_do_not_cross() {
     // Two faces that meet only at one corner position: touching there is no intersection. A

@@ -9,10 +9,10 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("Repair", 3)
+        NodeSpec::new("Repair", 4)
             .name("Repair mesh")
             .category("Mesh")
-            .doc("Welds near-coincident vertices, removes degenerate and duplicate faces, splits non-manifold edges and vertices, orients consistently (outward when closed), removes self-intersecting faces, drops small components and fills holes up to a size with fair patches, keeping the outer boundary of open scans such as façades. Reports what it found and fixed.")
+            .doc("Welds near-coincident vertices, removes degenerate and duplicate faces, splits non-manifold edges and vertices, orients consistently (outward when closed), removes self-intersecting faces, drops small components and fills holes up to a size with fair patches (quads in a quad mesh), keeping the outer boundary of open scans such as façades. Reports what it found and fixed.")
             .input("mesh", MESH, "The mesh.")
             .param(ParamSpec::float("weld_tolerance", 1e-7, 0.0, 0.01, "Weld distance, metres. Default 1e-7."))
             .param(ParamSpec::int("max_hole_edges", 1000, 0, 100_000, "Largest hole filled, in boundary edges (0 fills none). Default 1000."))
