@@ -11,7 +11,9 @@
 //!    vertex whose faces form more than one fan gets one copy per fan, so each edge has at most
 //!    two faces and each vertex a single fan.
 //! 4. **Self-intersections** (non-adjacent triangles that cross, found with a [`TriangleBvh`])
-//!    are resolved by removing the crossing faces; the holes they leave are filled in step 7.
+//!    and twisted quads (bow-ties and darts, whose corners do not all turn one way) are
+//!    resolved by removing those faces; the holes they leave are filled in step 7. A hole
+//!    pinched at a vertex (two removed faces that met at a corner) is filled as two holes.
 //! 5. **Orientation** is made consistent by a breadth-first walk over each component; closed
 //!    components are then turned outward (positive signed volume).
 //! 6. **Small components** (below [`RepairOptions::min_component_faces`] faces or
@@ -88,7 +90,10 @@ pub struct RepairReport {
     pub split_vertices: usize,
     /// Pairs of crossing triangles found.
     pub self_intersections: usize,
-    /// Faces removed to resolve them.
+    /// Quads with a corner that turns against the quad's own normal (bow-ties, darts): they
+    /// cross themselves or their neighbours, and shell solvers reject them.
+    pub twisted_quads: usize,
+    /// Faces removed to resolve both (the holes left are filled like any other).
     pub intersecting_faces_removed: usize,
     /// Faces flipped to make orientation consistent (and outward for closed components).
     pub flipped_faces: usize,
@@ -201,6 +206,11 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
             }
         }
         let mut bad = self_intersections(&pos, &faces, &mut rep);
+        let twisted = twisted_quads(&pos, &faces);
+        rep.twisted_quads = twisted.len();
+        bad.extend(twisted);
+        bad.sort_unstable();
+        bad.dedup();
         bad.retain(|&f| faces[f].iter().all(|&v| !on_boundary[v as usize]));
         if !bad.is_empty() && bad.len() < faces.len() {
             rep.intersecting_faces_removed = bad.len();
@@ -551,6 +561,25 @@ fn self_intersections(pos: &[DVec3], faces: &[Vec<u32>], rep: &mut RepairReport)
     bad
 }
 
+/// Quads (of four distinct corners) with a corner whose turn, the cross product of its two
+/// sides, opposes the quad's Newell normal. Non-planar quads of a curved surface turn the same
+/// way at every corner; a bow-tie turns the other way at two, a dart at one.
+fn twisted_quads(pos: &[DVec3], faces: &[Vec<u32>]) -> Vec<usize> {
+    faces
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| {
+            if f.len() != 4 {
+                return false;
+            }
+            let p = f.iter().map(|&v| pos[v as usize]).collect::<Vec<_>>();
+            let n = (0..4).fold(DVec3::ZERO, |n, k| n + p[k].cross(p[(k + 1) % 4]));
+            (0..4).any(|k| (p[(k + 1) % 4] - p[k]).cross(p[(k + 3) % 4] - p[k]).dot(n) < 0.0)
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
 /// Whether two triangles with no shared vertex cross (segment–triangle tests both ways).
 fn tri_tri_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
     let seg_tri = |p: DVec3, q: DVec3, t: [DVec3; 3]| -> bool {
@@ -801,83 +830,176 @@ fn fill_holes(
             continue;
         }
         let (nf0, nv0) = (faces.len(), pos.len());
-        if quads {
-            fill_quads(pos, faces, lp, &mut edges);
-        } else {
-            fill_one(pos, faces, lp, &mut edges);
+        for part in unpinch(pos, faces, &mut edges, lp.clone()) {
+            if !(quads && fill_quads(pos, faces, &part, &mut edges)) {
+                fill_one(pos, faces, &part, &mut edges);
+            }
+            rep.holes_filled += 1;
         }
-        rep.holes_filled += 1;
         rep.patch_faces += faces.len() - nf0;
         rep.patch_vertices += pos.len() - nv0;
     }
 }
 
-/// Quad patch of the loop, for quad meshes: rings of quads inward (about one per mean edge
-/// of the loop's radius), closed by a ladder of quads across the innermost ring, then umbrella
-/// fairing of the new vertices. An even loop gets only quads; an odd one ends its ladder in one
+/// The parts of a loop that passes twice through one point: a hole pinched at a vertex, as
+/// removing faces that met at a corner leaves it (the vertex was split into copies there).
+/// The copies are merged again and each part is a hole of its own, so no patch face spans the
+/// pinch with zero area; filling both parts makes the merged vertex manifold (where one is
+/// not filled, the final non-manifold split separates it again). Parts of fewer than three
+/// vertices have no area and are dropped.
+fn unpinch(
+    pos: &[DVec3],
+    faces: &mut [Vec<u32>],
+    edges: &mut std::collections::HashSet<(u32, u32)>,
+    lp: Vec<u32>,
+) -> Vec<Vec<u32>> {
+    let n = lp.len();
+    let pinch = (0..n).find_map(|a| {
+        (a + 1..n)
+            .find(|&b| pos[lp[a] as usize] == pos[lp[b] as usize])
+            .map(|b| (a, b))
+    });
+    let Some((a, b)) = pinch else {
+        return if n >= 3 { vec![lp] } else { Vec::new() };
+    };
+    let (keep, gone) = (lp[a], lp[b]);
+    let key = |x: u32, y: u32| (x.min(y), x.max(y));
+    for f in faces.iter_mut().filter(|f| f.contains(&gone)) {
+        for k in 0..f.len() {
+            let (x, y) = (f[k], f[(k + 1) % f.len()]);
+            edges.remove(&key(x, y));
+        }
+        for v in f.iter_mut().filter(|v| **v == gone) {
+            *v = keep;
+        }
+        for k in 0..f.len() {
+            edges.insert(key(f[k], f[(k + 1) % f.len()]));
+        }
+    }
+    let first = lp[a..b].to_vec();
+    let second: Vec<u32> = std::iter::once(keep)
+        .chain(lp[b + 1..].iter().copied())
+        .chain(lp[..a].iter().copied())
+        .collect();
+    let mut parts = unpinch(pos, faces, edges, first);
+    parts.extend(unpinch(pos, faces, edges, second));
+    parts
+}
+
+/// Quad patch of the loop, for quad meshes, placed on the faired triangle patch of the same
+/// loop (see [`fill_one`]): a small loop is closed by a ladder of quads straight across it; a
+/// larger one (or one whose ladders would repeat a mesh edge or make a bad quad) first takes
+/// rings of quads inward, each offset by about one loop edge into the patch, and the ladder
+/// closes the innermost ring. An even loop gets only quads; an odd one ends its ladder in one
 /// triangle (no all-quad patch of an odd loop exists without splitting an edge of the mesh
-/// around it, which would turn a neighbouring quad into a pentagon). A small loop whose
-/// ladder can run across it without repeating a mesh edge takes no ring.
+/// around it). Every patch face must be convex-cornered against the triangle patch's normal
+/// (shell solvers reject a corner whose Jacobian is not positive); where no layout is, the
+/// triangle patch is used instead. Returns whether quads were used.
 fn fill_quads(
     pos: &mut Vec<DVec3>,
     faces: &mut Vec<Vec<u32>>,
     lp: &[u32],
     edges: &mut std::collections::HashSet<(u32, u32)>,
-) {
+) -> bool {
     let n = lp.len();
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let reference = triangle_patch(pos, lp, edges);
+    if reference.faces.is_empty() {
+        return false;
+    }
+    let bvh = TriangleBvh::new(&reference);
+    let normal_at = |p: DVec3| {
+        bvh.closest(p)
+            .map_or(DVec3::ZERO, |h| bvh.triangle_normal(h.triangle))
+    };
+    // Every corner turns the patch's way.
+    let good = |pos: &[DVec3], f: &[u32]| {
+        let c = f.iter().map(|&v| pos[v as usize]).sum::<DVec3>() / f.len() as f64;
+        let nrm = normal_at(c);
+        (0..f.len()).all(|k| {
+            let (a, b, d) = (
+                pos[f[(k + f.len() - 1) % f.len()] as usize],
+                pos[f[k] as usize],
+                pos[f[(k + 1) % f.len()] as usize],
+            );
+            (d - b).cross(a - b).dot(nrm) > 1e-3 * (d - b).length() * (a - b).length()
+        })
+    };
+    // The ladder across `ring` from offset `s`: quads from both ends inward, then a triangle
+    // if the ring is odd.
+    let ladder = |ring: &[u32], s: usize| -> Vec<Vec<u32>> {
+        let m = ring.len();
+        let at = |i: usize| ring[(s + i) % m];
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i + 3 < m - i {
+            out.push(vec![at(i), at(i + 1), at(m - 2 - i), at(m - 1 - i)]);
+            i += 1;
+        }
+        if m - 2 * i == 3 {
+            out.push(vec![at(i), at(i + 1), at(i + 2)]);
+        }
+        out
+    };
+    // The ladder offset with the shortest rungs whose faces are all good and repeat no mesh
+    // edge (the ring's own edges aside).
+    let best_ladder =
+        |ring: &[u32], pos: &[DVec3], edges: &std::collections::HashSet<(u32, u32)>| {
+            let m = ring.len();
+            let own: std::collections::HashSet<(u32, u32)> =
+                (0..m).map(|k| key(ring[k], ring[(k + 1) % m])).collect();
+            (0..m.div_ceil(2))
+                .filter_map(|s| {
+                    let quads = ladder(ring, s);
+                    let mut rung = 0.0;
+                    for f in &quads {
+                        if !good(pos, f) {
+                            return None;
+                        }
+                        for k in 0..f.len() {
+                            let e = key(f[k], f[(k + 1) % f.len()]);
+                            if !own.contains(&e) {
+                                if edges.contains(&e) {
+                                    return None;
+                                }
+                                rung += pos[e.0 as usize].distance(pos[e.1 as usize]);
+                            }
+                        }
+                    }
+                    Some((rung, s, quads))
+                })
+                .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
+                .map(|(_, _, q)| q)
+        };
     let p: Vec<DVec3> = lp.iter().map(|&v| pos[v as usize]).collect();
     let centre = p.iter().copied().sum::<DVec3>() / n as f64;
     let mean_edge = (0..n).map(|k| p[k].distance(p[(k + 1) % n])).sum::<f64>() / n as f64;
     let radius = p.iter().map(|q| q.distance(centre)).sum::<f64>() / n as f64;
-    // Rungs of a ladder over `ring` starting at offset `s`: (i, j) positions in the ring.
-    let rungs = |m: usize, s: usize| -> Vec<(usize, usize)> {
-        (1..m.div_ceil(2) - usize::from(m.is_multiple_of(2)))
-            .map(|i| ((s + i) % m, (s + m - 1 - i) % m))
-            .filter(|(a, b)| a != b)
-            .collect()
-    };
-    // The ladder offset with the shortest rungs, none of them an existing mesh edge.
-    let ladder = |ring: &[u32], pos: &[DVec3], edges: &std::collections::HashSet<(u32, u32)>| {
-        let m = ring.len();
-        (0..m.div_ceil(2))
-            .filter(|&s| {
-                rungs(m, s)
-                    .iter()
-                    .all(|&(a, b)| !edges.contains(&key(ring[a], ring[b])))
-            })
-            .map(|s| {
-                let len: f64 = rungs(m, s)
-                    .iter()
-                    .map(|&(a, b)| pos[ring[a] as usize].distance(pos[ring[b] as usize]))
-                    .sum();
-                (len, s)
-            })
-            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
-            .map(|(_, s)| s)
-    };
-    let mut rings = ((radius / mean_edge.max(f64::MIN_POSITIVE)).round() as usize)
-        .saturating_sub(1)
-        .min(8);
-    if rings == 0 && (n > 8 || ladder(lp, pos, edges).is_none()) {
-        rings = 1;
+    if n <= 12
+        && let Some(quads) = best_ladder(lp, pos, edges)
+    {
+        return finish_patch(faces, edges, quads);
     }
-    // The triangle patch of the same loop is the fair surface the quad patch's vertices are
-    // projected onto at the end (umbrella fairing of the quads alone sags further: their
-    // rings have fewer vertices than the refined triangles).
-    let reference = (rings > 0).then(|| triangle_patch(pos, lp, edges));
+    let rings = ((radius / mean_edge.max(f64::MIN_POSITIVE)).round() as usize).clamp(2, 9) - 1;
+    let nv0 = pos.len();
     let mut patch: Vec<Vec<u32>> = Vec::new();
-    let mut new_vertices: Vec<u32> = Vec::new();
     let mut outer: Vec<u32> = lp.to_vec();
-    for r in 1..=rings {
-        let t = r as f64 / (rings + 1) as f64;
-        let inner: Vec<u32> = p
-            .iter()
-            .map(|&q| {
-                pos.push(q.lerp(centre, t));
-                let v = pos.len() as u32 - 1;
-                new_vertices.push(v);
-                v
+    let step = (radius / (rings + 1) as f64).min(mean_edge);
+    for _ in 0..rings {
+        // Offset each ring vertex into the patch (left of the loop, seen along the normal).
+        let inner: Vec<u32> = (0..n)
+            .map(|k| {
+                let (a, b, c) = (
+                    pos[outer[(k + n - 1) % n] as usize],
+                    pos[outer[k] as usize],
+                    pos[outer[(k + 1) % n] as usize],
+                );
+                let along = (b - a).normalize_or_zero() + (c - b).normalize_or_zero();
+                let inward = normal_at(b).cross(along).normalize_or_zero();
+                let q = b + inward * step;
+                let q = bvh.closest(q).map_or(q, |h| h.point);
+                pos.push(q);
+                pos.len() as u32 - 1
             })
             .collect();
         // The loop's order is the hole's order, which the patch faces follow.
@@ -887,56 +1009,56 @@ fn fill_quads(
         }
         outer = inner;
     }
-    // New ring vertices share no mesh edge, so any offset fits there.
-    let s = ladder(&outer, pos, edges).unwrap_or(0);
-    let at = |i: usize| outer[(s + i) % n];
-    let mut i = 0;
-    while i + 3 < n - i {
-        patch.push(vec![at(i), at(i + 1), at(n - 2 - i), at(n - 1 - i)]);
-        i += 1;
-    }
-    if n - 2 * i == 3 {
-        patch.push(vec![at(i), at(i + 1), at(i + 2)]);
-    }
-    // Umbrella fairing of the ring vertices (the loop fixed).
-    if !new_vertices.is_empty() {
-        let mut nbrs: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
-        for f in &patch {
-            for k in 0..f.len() {
-                let (a, b) = (f[k], f[(k + 1) % f.len()]);
-                nbrs.entry(a).or_default().push(b);
-                nbrs.entry(b).or_default().push(a);
-            }
-        }
-        for l in nbrs.values_mut() {
-            l.sort_unstable();
-            l.dedup();
-        }
-        for _ in 0..30 {
-            for &v in &new_vertices {
-                if let Some(ns) = nbrs.get(&v) {
-                    let avg = ns.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / ns.len() as f64;
-                    pos[v as usize] = pos[v as usize].lerp(avg, 0.5);
-                }
-            }
-        }
-    }
-    if let Some(bvh) = reference
-        .as_ref()
-        .and_then(|m| (!m.faces.is_empty()).then(|| montedoro_geom::spatial::TriangleBvh::new(m)))
-    {
-        for &v in &new_vertices {
-            if let Some(hit) = bvh.closest(pos[v as usize]) {
-                pos[v as usize] = hit.point;
-            }
-        }
-    }
+    let new_vertices: Vec<u32> = (nv0 as u32..pos.len() as u32).collect();
+    // Umbrella fairing of the ring vertices on the triangle patch (the loop fixed).
+    let mut nbrs: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
     for f in &patch {
         for k in 0..f.len() {
-            edges.insert(key(f[k], f[(k + 1) % f.len()]));
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            nbrs.entry(a).or_default().push(b);
+            nbrs.entry(b).or_default().push(a);
+        }
+    }
+    for l in nbrs.values_mut() {
+        l.sort_unstable();
+        l.dedup();
+    }
+    for _ in 0..10 {
+        for &v in &new_vertices {
+            if let Some(ns) = nbrs.get(&v) {
+                let avg = ns.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / ns.len() as f64;
+                let q = pos[v as usize].lerp(avg, 0.5);
+                pos[v as usize] = bvh.closest(q).map_or(q, |h| h.point);
+            }
+        }
+    }
+    let closing = best_ladder(&outer, pos, edges);
+    match closing {
+        Some(quads) if patch.iter().all(|f| good(pos, f)) => {
+            patch.extend(quads);
+            finish_patch(faces, edges, patch)
+        }
+        _ => {
+            pos.truncate(nv0);
+            false
+        }
+    }
+}
+
+/// Adds the patch's faces and edges; returns true.
+fn finish_patch(
+    faces: &mut Vec<Vec<u32>>,
+    edges: &mut std::collections::HashSet<(u32, u32)>,
+    patch: Vec<Vec<u32>>,
+) -> bool {
+    for f in &patch {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            edges.insert((a.min(b), a.max(b)));
         }
     }
     faces.extend(patch);
+    true
 }
 
 /// The faired triangle patch [`fill_one`] would make for `lp`, as a mesh of its own; `pos` and

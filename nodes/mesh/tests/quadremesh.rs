@@ -10,7 +10,9 @@ use montedoro_geom::ops::mesh_stats::{MeshStats, mesh_stats};
 use montedoro_geom::rng::Rng;
 use montedoro_geom::spatial::TriangleBvh;
 use montedoro_geom::synthetic::shapes::{box_mesh, torus, uv_sphere};
-use montedoro_mesh::quadremesh::{QuadRemeshError, QuadRemeshOptions, quad_remesh};
+use montedoro_mesh::quadremesh::{
+    FACE_COUNT_TOLERANCE, QuadRemeshError, QuadRemeshOptions, quad_remesh,
+};
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -80,7 +82,7 @@ fn check_sound(input: &Mesh, out: &Mesh, target: usize, tol: f64) -> MeshStats {
 fn sphere_closed_pure_quad_on_target() {
     let m = uv_sphere(DVec3::ZERO, 1.0, 32, 16);
     let (out, rep) = quad_remesh(&m, &opts(1500)).expect("remesh");
-    let s = check_sound(&m, &out, 1500, 0.10);
+    let s = check_sound(&m, &out, 1500, FACE_COUNT_TOLERANCE);
     assert_eq!(s.quads, s.faces);
     assert_eq!(rep.quad_share, 1.0);
     assert_eq!(s.genus, Some(0));
@@ -97,7 +99,7 @@ fn sphere_closed_pure_quad_on_target() {
 fn torus_keeps_genus_one() {
     let m = torus(DVec3::ZERO, 2.0, 0.7, 48, 20);
     let (out, rep) = quad_remesh(&m, &opts(2000)).expect("remesh");
-    let s = check_sound(&m, &out, 2000, 0.10);
+    let s = check_sound(&m, &out, 2000, FACE_COUNT_TOLERANCE);
     assert_eq!(s.genus, Some(1));
     assert_eq!(rep.quads, rep.faces);
     assert!(rep.valence4_share > 0.9, "{}", rep.valence4_share);
@@ -145,8 +147,8 @@ fn two_subdivisions_leave_fewer_singular_vertices() {
         ..opts(6000)
     };
     let (two, r2) = quad_remesh(&m, &two_opts).expect("remesh");
-    check_sound(&m, &one, 6000, 0.05);
-    let s = check_sound(&m, &two, 6000, 0.05);
+    check_sound(&m, &one, 6000, FACE_COUNT_TOLERANCE);
+    let s = check_sound(&m, &two, 6000, FACE_COUNT_TOLERANCE);
     assert_eq!(s.genus, Some(1));
     assert_eq!((r1.subdivisions, r2.subdivisions), (1, 2));
     assert_eq!(r2.quad_share, 1.0);
@@ -188,7 +190,7 @@ fn on_box_face(p: DVec3, axis: usize, value: f64) -> bool {
 fn cube_creases_are_edges_of_the_output() {
     let m = box_mesh(DVec3::ZERO, DVec3::ONE);
     let (out, rep) = quad_remesh(&m, &opts(600)).expect("remesh");
-    let s = check_sound(&m, &out, 600, 0.10);
+    let s = check_sound(&m, &out, 600, FACE_COUNT_TOLERANCE);
     assert_eq!(s.genus, Some(0));
     assert_eq!(rep.feature_edges, 12);
     // Every vertex on the cube, every face flat on one side of it.
@@ -298,7 +300,7 @@ fn open_cylinder_keeps_both_rims() {
     let si = stats(&m);
     assert_eq!(si.boundary_loops, 2);
     let (out, rep) = quad_remesh(&m, &opts(1200)).expect("remesh");
-    let s = check_sound(&m, &out, 1200, 0.10);
+    let s = check_sound(&m, &out, 1200, FACE_COUNT_TOLERANCE);
     assert_eq!(s.boundary_loops, 2);
     assert_eq!(rep.quads, rep.faces);
     // Boundary vertices stay on the rims; the rims stay at full length (2π each, less chords).
@@ -322,7 +324,7 @@ fn open_sheet_stays_a_disc_with_its_corners() {
     let si = stats(&m);
     assert_eq!((si.boundary_loops, si.euler_characteristic), (1, 1));
     let (out, _) = quad_remesh(&m, &opts(800)).expect("remesh");
-    let s = check_sound(&m, &out, 800, 0.10);
+    let s = check_sound(&m, &out, 800, FACE_COUNT_TOLERANCE);
     assert_eq!(s.euler_characteristic, 1);
     for p in &out.positions {
         assert!(p.z.abs() < 1e-12 && p.x.abs().max(p.y.abs()) <= 1.0 + 1e-9);
@@ -376,7 +378,7 @@ fn quad_dominant_keeps_few_triangles() {
         ..opts(1500)
     };
     let (out, rep) = quad_remesh(&m, &o).expect("remesh");
-    let s = check_sound(&m, &out, 1500, 0.10);
+    let s = check_sound(&m, &out, 1500, FACE_COUNT_TOLERANCE);
     assert!(rep.quad_share >= 0.95, "{}", rep.quad_share);
     assert!(s.triangles > 0 || rep.quad_share == 1.0);
 }
@@ -405,7 +407,7 @@ fn adaptive_puts_small_quads_where_curvature_is_high() {
         ..opts(2000)
     };
     let (ada, _) = quad_remesh(&m, &o).expect("adaptive");
-    check_sound(&m, &ada, 2000, 0.10);
+    check_sound(&m, &ada, 2000, FACE_COUNT_TOLERANCE);
     let r_uni = mean_edge(&uni, true) / mean_edge(&uni, false);
     let r_ada = mean_edge(&ada, true) / mean_edge(&ada, false);
     assert!(
@@ -433,7 +435,7 @@ fn same_bytes_across_runs_and_thread_counts() {
         ..opts(1000)
     };
     let (other, _) = quad_remesh(&m, &o).expect("remesh");
-    check_sound(&m, &other, 1000, 0.10);
+    check_sound(&m, &other, 1000, FACE_COUNT_TOLERANCE);
     assert_ne!(a, encode_mesh(&other));
 }
 
@@ -441,7 +443,7 @@ fn same_bytes_across_runs_and_thread_counts() {
 fn quad_input_is_accepted() {
     let m = montedoro_geom::synthetic::shapes::box_quads(DVec3::ZERO, DVec3::splat(2.0));
     let (out, _) = quad_remesh(&m, &opts(300)).expect("remesh");
-    check_sound(&m, &out, 300, 0.10);
+    check_sound(&m, &out, 300, FACE_COUNT_TOLERANCE);
 }
 
 #[test]
@@ -493,7 +495,7 @@ fn fertility_genus_four() {
     }
     let m = montedoro_geom::io::read_mesh(&path).expect("read");
     let (out, rep) = quad_remesh(&m, &opts(8000)).expect("remesh");
-    let s = check_sound(&m, &out, 8000, 0.10);
+    let s = check_sound(&m, &out, 8000, FACE_COUNT_TOLERANCE);
     assert_eq!(s.genus, Some(4));
     assert_eq!(rep.quad_share, 1.0);
     assert!(rep.valence4_share > 0.88, "{}", rep.valence4_share);
@@ -520,7 +522,7 @@ fn armadillo_two_splits_leave_no_fold() {
     let (out, rep) = quad_remesh(&m, &o).expect("remesh");
     assert_eq!(rep.folded_faces, 0, "{rep:?}");
     assert_eq!(rep.quad_share, 1.0);
-    check_sound(&m, &out, 40_000, 0.03);
+    check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);
 }
 
 fn noisy(mut m: Mesh, amp: f64, seed: u64) -> Mesh {
@@ -548,9 +550,12 @@ proptest! {
             uv_sphere(DVec3::ZERO, 1.0, 24, 12)
         };
         let m = noisy(base, amp, seed);
+        // The torus's tube keeps about six working edges around whatever the target (the
+        // thin-part cap), which is about 450 faces: below that the count may not be met.
+        let target = if torus_shape { target.max(600) } else { target };
         let o = QuadRemeshOptions { target_faces: target, adaptive, pure_quad: pure, seed, ..Default::default() };
         let (out, rep) = quad_remesh(&m, &o).expect("remesh");
-        check_sound(&m, &out, target, 0.12);
+        check_sound(&m, &out, target, FACE_COUNT_TOLERANCE);
         if pure {
             prop_assert_eq!(rep.quad_share, 1.0);
         } else {

@@ -162,6 +162,57 @@ fn holes_in_a_quad_mesh_get_quad_patches() {
 }
 
 #[test]
+fn a_pinched_hole_in_a_quad_mesh_is_two_quad_patches() {
+    // Two quads that meet only at a corner: their hole passes twice through that vertex.
+    let m = quad_torus(48, 16);
+    let nv = 16;
+    let at = |i: u32, j: u32| (i * nv + j) as usize;
+    let gone = [at(5, 5), at(6, 6)];
+    let faces: Vec<Vec<u32>> = m
+        .faces
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| !gone.contains(f))
+        .map(|(_, f)| f.to_vec())
+        .collect();
+    let (out, rep) = repair(&rebuild(&m, &faces), &RepairOptions::default()).unwrap();
+    assert_eq!(rep.holes_filled, 2);
+    assert_clean(&out);
+    assert_eq!(mesh_stats(&out).unwrap().boundary_edges, 0);
+    assert!(out.faces.iter().all(|f| f.len() == 4), "all quads");
+    assert_eq!(out.face_count(), m.face_count());
+}
+
+#[test]
+fn a_twisted_quad_is_replaced_by_a_sound_patch() {
+    // One corner of a quad of the torus pulled across the quad's diagonal, past the opposite
+    // corner: that quad and its neighbours at the corner turn both ways.
+    let mut m = quad_torus(48, 16);
+    let f = m.faces.face(100).to_vec();
+    let (p1, p3) = (m.positions[f[1] as usize], m.positions[f[3] as usize]);
+    m.positions[f[1] as usize] = p1 + 1.2 * (p3 - p1);
+    let twisted = |m: &Mesh| {
+        m.faces
+            .iter()
+            .filter(|f| f.len() == 4)
+            .filter(|f| {
+                let p: Vec<DVec3> = f.iter().map(|&v| m.positions[v as usize]).collect();
+                let n = (0..4).fold(DVec3::ZERO, |n, k| n + p[k].cross(p[(k + 1) % 4]));
+                (0..4).any(|k| (p[(k + 1) % 4] - p[k]).cross(p[(k + 3) % 4] - p[k]).dot(n) < 0.0)
+            })
+            .count()
+    };
+    assert!(twisted(&m) > 0);
+    let (out, rep) = repair(&m, &RepairOptions::default()).unwrap();
+    assert!(rep.twisted_quads > 0);
+    assert_clean(&out);
+    assert_eq!(mesh_stats(&out).unwrap().boundary_edges, 0);
+    // The pulled corner stays on the hole's loop, where no quad layout is sound: the patch
+    // there is triangles (fill_quads checks every quad corner against the triangle patch).
+    assert_eq!(twisted(&out), 0);
+}
+
+#[test]
 fn faces_touching_at_a_copied_corner_do_not_cross() {
     // Two faces that meet only at one corner position: touching there is no intersection. A
     // third face pierces the first.

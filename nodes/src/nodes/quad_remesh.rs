@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("QuadRemesh", 5)
+        NodeSpec::new("QuadRemesh", 6)
             .name("Quad remesh")
             .category("Mesh")
             .doc("Remeshes into quads aligned to principal curvature and sharp creases, at a target face count, with adaptive density like Rhino's adaptive size (0 = uniform, 100 = small quads where curvature is high). Closed stays closed; open boundaries and creases are kept; deterministic.")
@@ -35,7 +35,7 @@ pub fn node() -> Arc<dyn NodeType> {
                 serde_json::json!({
                     "faces": r.faces, "quads": r.quads, "triangles": r.triangles, "quad_share": r.quad_share,
                     "valence4_share": r.valence4_share, "singularities": r.singularities, "method": format!("{:?}", r.method), "subdivisions": r.subdivisions,
-                    "folded_faces": r.folded_faces,
+                    "folded_faces": r.folded_faces, "fold_retries": r.fold_retries,
                 }),
             );
             if r.folded_faces > 0 {

@@ -36,7 +36,7 @@ pub fn node() -> Arc<dyn NodeType> {
                     "welded_vertices": r.welded_vertices, "degenerate_faces": r.degenerate_faces, "duplicate_faces": r.duplicate_faces,
                     "non_manifold_edges": r.non_manifold_edges, "overlapping_faces_removed": r.overlapping_faces_removed,
                     "non_manifold_faces_removed": r.non_manifold_faces_removed, "split_vertices": r.split_vertices, "self_intersections": r.self_intersections,
-                    "intersecting_faces_removed": r.intersecting_faces_removed, "flipped_faces": r.flipped_faces,
+                    "twisted_quads": r.twisted_quads, "intersecting_faces_removed": r.intersecting_faces_removed, "flipped_faces": r.flipped_faces,
                     "small_components": r.small_components, "holes_filled": r.holes_filled, "holes_too_large": r.holes_too_large,
                     "outer_boundaries_kept": r.outer_boundaries_kept,
                 }),

@@ -59,7 +59,11 @@ use field::{Adjacency, orientation_field, vertex_normals};
 use work::{CORNER, FEATURE, SMOOTH, Surface, WorkMesh, key};
 
 /// Relative tolerance on the output face count that the calibration aims for.
-pub const FACE_COUNT_TOLERANCE: f64 = 0.02;
+pub const FACE_COUNT_TOLERANCE: f64 = 0.01;
+
+/// Within this relative distance of the target, a calibration round adds or removes working
+/// vertices directly instead of only rescaling the size.
+const DIRECT_COUNT_RANGE: f64 = 0.05;
 
 /// Options of [`quad_remesh`].
 #[derive(Debug, Clone, PartialEq)]
@@ -176,6 +180,9 @@ pub struct QuadRemeshReport {
     /// Faces still folded against the input (normal opposing the surface under them, or a
     /// corner with a non-positive Jacobian) after untangling and fold collapses.
     pub folded_faces: usize,
+    /// Layouts made again with the field turned a little (see [`FOLD_RETRIES`]) because the
+    /// first left folds.
+    pub fold_retries: usize,
     /// Time per phase.
     pub times: PhaseTimes,
 }
@@ -925,8 +932,37 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
     (f.dir, f.normal)
 }
 
+/// Further layouts tried when one leaves folded faces, each with the orientation field turned
+/// by another quarter degree (the next `seed`). Folds that untangling and collapses cannot
+/// undo depend on where the singular vertices fall; a slightly turned field moves them (on
+/// the statue graph's quad decimation, the first layout left two folded quads, and five
+/// turned ones none). The first layout without folds is kept, else the one with fewest.
+pub const FOLD_RETRIES: usize = 2;
+
 /// Remeshes `mesh` into a (pure or dominant) quad mesh; see the module docs.
 pub fn quad_remesh(
+    mesh: &Mesh,
+    opts: &QuadRemeshOptions,
+) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
+    let mut best = quad_remesh_once(mesh, opts)?;
+    let mut retries = 0;
+    while best.1.folded_faces > 0 && retries < FOLD_RETRIES {
+        retries += 1;
+        let turned = QuadRemeshOptions {
+            seed: opts.seed.wrapping_add(retries as u64),
+            ..opts.clone()
+        };
+        let next = quad_remesh_once(mesh, &turned)?;
+        if next.1.folded_faces < best.1.folded_faces {
+            best = next;
+        }
+    }
+    best.1.fold_retries = retries;
+    Ok(best)
+}
+
+/// One layout of [`quad_remesh`].
+fn quad_remesh_once(
     mesh: &Mesh,
     opts: &QuadRemeshOptions,
 ) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
@@ -1004,7 +1040,13 @@ pub fn quad_remesh(
     // Calibration: the log of the size scale applied so far, and the last (log scale, log off).
     let mut scale_log = 0.0f64;
     let mut last: Option<(f64, f64)> = None;
+    // Vertices to add (remove, when negative) to the working mesh in the next round.
+    let mut adjust: i64 = 0;
+    // Rounds on a small working mesh are cheap and its count scatters by a few faces a
+    // round (pairing, valence collapses), so it gets more tries at the tolerance.
     const MAX_ROUNDS: usize = 6;
+    const MAX_ROUNDS_SMALL: usize = 16;
+    const SMALL_WORK: usize = 20_000;
     let mut best: Option<Round> = None;
     let result = loop {
         rounds += 1;
@@ -1023,13 +1065,20 @@ pub fn quad_remesh(
             } else {
                 opts.remesh_iterations.div_ceil(2)
             };
+            // Near the target the count is set directly and the remesh only evens the
+            // vertices out: its split and collapse would undo the adjustment.
+            if adjust != 0 {
+                work.adjust_count(adjust, 4.0 / 3.0);
+            }
             for _ in 0..iters {
                 if opts.lattice_remesh {
                     let (dir, normal) = work_field(&work, opts);
                     work.set_field(dir, normal);
                 }
-                work.split_long(4.0 / 3.0, 1);
-                work.collapse_short(0.8, 4.0 / 3.0);
+                if adjust == 0 {
+                    work.split_long(4.0 / 3.0, 1);
+                    work.collapse_short(0.8, 4.0 / 3.0);
+                }
                 work.flip_valence();
                 work.relax(&surface);
             }
@@ -1056,6 +1105,7 @@ pub fn quad_remesh(
             }
         }
         times.field += t2.elapsed().as_secs_f64();
+        let work_vertices = c.pos.len() as f64;
         let t3 = Instant::now();
         let paired = pairing::pair_triangles(&c.pos, &c.tris, &c.feat, &fld);
         let mut polys: Vec<Vec<u32>> = paired
@@ -1088,9 +1138,19 @@ pub fn quad_remesh(
                 unpaired: t,
             });
         }
-        if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.8 || rounds >= MAX_ROUNDS {
+        if (off - 1.0).abs() <= FACE_COUNT_TOLERANCE * 0.8
+            || rounds >= MAX_ROUNDS && work_vertices as usize > SMALL_WORK
+            || rounds >= MAX_ROUNDS_SMALL
+        {
             break best.take();
         }
+        // The count is about proportional to the working vertices; near the target they are
+        // added or removed directly (the sizes follow below, so a later full round agrees).
+        adjust = if (off - 1.0).abs() < DIRECT_COUNT_RANGE {
+            (work_vertices * (1.0 / off - 1.0)).round() as i64
+        } else {
+            0
+        };
         // Count ∝ size⁻² where nothing is capped; capped thin parts respond less, so while the
         // count is far off, the measured response (a secant in log–log) sets the step. Near the
         // target the count's own scatter (a few per cent) would make the secant wander.
@@ -1126,12 +1186,12 @@ pub fn quad_remesh(
     // Thin parts hold their working edge whatever the calibration does, and every split makes
     // four quads of each: when they push a coarser layout past the target, one split fewer
     // meets it.
-    if levels > 1 && off > 1.0 + FACE_COUNT_TOLERANCE {
+    if levels > 1 && off > 1.0 + 2.0 * FACE_COUNT_TOLERANCE {
         let fewer = QuadRemeshOptions {
             subdivisions: levels - 1,
             ..opts.clone()
         };
-        return quad_remesh(mesh, &fewer);
+        return quad_remesh_once(mesh, &fewer);
     }
     let t3 = Instant::now();
     let surface = Surface {
@@ -1286,6 +1346,7 @@ fn summarize(
             0
         },
         folded_faces: 0,
+        fold_retries: 0,
         times,
     }
 }

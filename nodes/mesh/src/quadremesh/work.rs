@@ -469,6 +469,70 @@ impl WorkMesh {
         done
     }
 
+    /// Adds `delta` vertices (`delta > 0`: splits the longest edges against the size) or removes
+    /// `-delta` (collapses the shortest), spread out: an edge touching a vertex already changed
+    /// in this call waits for the next pass. Near the target the remesh's dead band (edges
+    /// between 0.8 and 4/3 of the size stay) makes a size change of a per cent or two move the
+    /// count by chance only; this moves it by the amount asked. Returns the vertices changed.
+    pub fn adjust_count(&mut self, delta: i64, max_ratio: f64) -> usize {
+        let want = delta.unsigned_abs() as usize;
+        let mut done = 0;
+        let mut nb = Vec::new();
+        for _ in 0..4 {
+            if done >= want {
+                break;
+            }
+            let mut touched = vec![false; self.pos.len()];
+            let mut edges: Vec<(f64, u32, u32)> = self
+                .edges()
+                .into_iter()
+                .map(|(a, b)| (self.ratio(a, b), a, b))
+                .collect();
+            // Longest first for splits, shortest first for collapses; ties by index.
+            edges.sort_by(|x, y| {
+                let by_len = if delta > 0 {
+                    y.0.total_cmp(&x.0)
+                } else {
+                    x.0.total_cmp(&y.0)
+                };
+                by_len.then((x.1, x.2).cmp(&(y.1, y.2)))
+            });
+            let before = done;
+            for (_, a, b) in edges {
+                if done >= want {
+                    break;
+                }
+                if !self.vert_alive[a as usize]
+                    || !self.vert_alive[b as usize]
+                    || touched.get(a as usize).copied().unwrap_or(true)
+                    || touched.get(b as usize).copied().unwrap_or(true)
+                {
+                    continue;
+                }
+                let changed = if delta > 0 {
+                    self.split(a, b)
+                } else {
+                    self.collapse_plan(a, b, max_ratio).map(|(rm, k, p)| {
+                        self.collapse(rm, k, p);
+                        k
+                    })
+                };
+                let Some(v) = changed else { continue };
+                done += 1;
+                self.neighbours(v, &mut nb);
+                for &w in nb.iter().chain([v, a, b].iter()) {
+                    if let Some(t) = touched.get_mut(w as usize) {
+                        *t = true;
+                    }
+                }
+            }
+            if done == before {
+                break;
+            }
+        }
+        done
+    }
+
     fn valence(&self, v: u32) -> i64 {
         self.vf[v as usize].len() as i64 + i64::from(self.boundary[v as usize])
     }
