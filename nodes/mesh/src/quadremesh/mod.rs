@@ -936,8 +936,14 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
 /// by another quarter degree (the next `seed`). Folds that untangling and collapses cannot
 /// undo depend on where the singular vertices fall; a slightly turned field moves them (on
 /// the statue graph's quad decimation, the first layout left two folded quads, and five
-/// turned ones none). The first layout without folds is kept, else the one with fewest.
+/// turned ones none). The first layout without folds is kept, else the one with fewest. Only
+/// a handful of folds ([`FOLD_RETRY_MAX`] at most) is retried: tens come from parts thinner
+/// than the quads, which a turned field leaves (Max Planck at 40k quads: 25 folds, then 25
+/// and 34), and retrying them tripled the time.
 pub const FOLD_RETRIES: usize = 2;
+
+/// Most folded faces for which [`FOLD_RETRIES`] applies.
+pub const FOLD_RETRY_MAX: usize = 8;
 
 /// Remeshes `mesh` into a (pure or dominant) quad mesh; see the module docs.
 pub fn quad_remesh(
@@ -946,7 +952,8 @@ pub fn quad_remesh(
 ) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
     let mut best = quad_remesh_once(mesh, opts)?;
     let mut retries = 0;
-    while best.1.folded_faces > 0 && retries < FOLD_RETRIES {
+    let few = (1..=FOLD_RETRY_MAX).contains(&best.1.folded_faces);
+    while few && best.1.folded_faces > 0 && retries < FOLD_RETRIES {
         retries += 1;
         let turned = QuadRemeshOptions {
             seed: opts.seed.wrapping_add(retries as u64),
