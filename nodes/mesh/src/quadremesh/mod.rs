@@ -932,15 +932,25 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
     (f.dir, f.normal)
 }
 
-/// Further layouts tried when one leaves folded faces, each with the orientation field turned
-/// by another quarter degree (the next `seed`). Folds that untangling and collapses cannot
-/// undo depend on where the singular vertices fall; a slightly turned field moves them (on
-/// the statue graph's quad decimation, the first layout left two folded quads, and five
-/// turned ones none). The first layout without folds is kept, else the one with fewest. Only
-/// a handful of folds ([`FOLD_RETRY_MAX`] at most) is retried: tens come from parts thinner
-/// than the quads, which a turned field leaves (Max Planck at 40k quads: 25 folds, then 25
-/// and 34), and retrying them tripled the time.
+/// Further layouts tried when one leaves a handful of folded faces (at most
+/// [`FOLD_RETRY_MAX`]): folds that untangling and collapses cannot undo depend on where the
+/// singular vertices fall. First the working mesh is smoothed once more and laid out again
+/// (the 1 M-triangle statue at 100k quads: one fold, none after one retry); then, on a small
+/// working mesh only, whole runs with the next seeds follow, whose calibration takes other
+/// paths (the statue graph's quad decimation: two folds after both smoothed layouts, none with
+/// seeds 1 to 5). The layout with fewest folds is kept. Tens of folds come from parts
+/// thinner than the quads and stay whatever the layout (Max Planck at 40k quads: 25, then 25
+/// and 34); retrying them tripled the time, so they are not retried.
 pub const FOLD_RETRIES: usize = 2;
+
+/// The field's turn for `seed`, radians: a quarter degree a unit, modulo 90°.
+fn seed_angle(seed: u64) -> f64 {
+    (seed % 360) as f64 * std::f64::consts::PI / 720.0
+}
+
+/// Working meshes under this many vertices are small: their calibration rounds and whole
+/// runs are cheap.
+const SMALL_WORK: usize = 20_000;
 
 /// Most folded faces for which [`FOLD_RETRIES`] applies.
 pub const FOLD_RETRY_MAX: usize = 8;
@@ -951,24 +961,32 @@ pub fn quad_remesh(
     opts: &QuadRemeshOptions,
 ) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
     let mut best = quad_remesh_once(mesh, opts)?;
-    let mut retries = 0;
-    let few = (1..=FOLD_RETRY_MAX).contains(&best.1.folded_faces);
-    while few && best.1.folded_faces > 0 && retries < FOLD_RETRIES {
-        retries += 1;
+    // Folds left on a small working mesh: whole runs again with the field turned by the next
+    // seeds, which take other calibration paths and so other working meshes (smoothing the
+    // same one again did not clear the statue graph's quad decimation; seeds 1 to 5 all did).
+    // Small meshes only, where a run is cheap.
+    let mut runs = 0;
+    let mut tries = best.1.fold_retries;
+    while (1..=FOLD_RETRY_MAX).contains(&best.1.folded_faces)
+        && best.1.working_triangles < 2 * SMALL_WORK
+        && runs < FOLD_RETRIES
+    {
+        runs += 1;
         let turned = QuadRemeshOptions {
-            seed: opts.seed.wrapping_add(retries as u64),
+            seed: opts.seed.wrapping_add(runs as u64),
             ..opts.clone()
         };
         let next = quad_remesh_once(mesh, &turned)?;
+        tries += 1 + next.1.fold_retries;
         if next.1.folded_faces < best.1.folded_faces {
             best = next;
         }
     }
-    best.1.fold_retries = retries;
+    best.1.fold_retries = tries;
     Ok(best)
 }
 
-/// One layout of [`quad_remesh`].
+/// One run of [`quad_remesh`] (with its own retried layouts).
 fn quad_remesh_once(
     mesh: &Mesh,
     opts: &QuadRemeshOptions,
@@ -1053,7 +1071,6 @@ fn quad_remesh_once(
     // round (pairing, valence collapses), so it gets more tries at the tolerance.
     const MAX_ROUNDS: usize = 6;
     const MAX_ROUNDS_SMALL: usize = 16;
-    const SMALL_WORK: usize = 20_000;
     let mut best: Option<Round> = None;
     let result = loop {
         rounds += 1;
@@ -1095,7 +1112,7 @@ fn quad_remesh_once(
         let c = work.compact();
         let adj = Adjacency::new(c.pos.len(), &c.tris);
         let h = c.size.iter().sum::<f64>() / c.size.len().max(1) as f64;
-        let mut fld = orientation_field(
+        let base_field = orientation_field(
             &c.pos,
             &c.tris,
             &c.class,
@@ -1105,25 +1122,10 @@ fn quad_remesh_once(
             opts.smoothing_iterations,
             1.0,
         );
-        if opts.seed != 0 {
-            let ang = (opts.seed % 360) as f64 * std::f64::consts::PI / 720.0;
-            for (d, n) in fld.dir.iter_mut().zip(&fld.normal) {
-                *d = (*d * ang.cos() + n.cross(*d) * ang.sin()).normalize_or_zero();
-            }
-        }
         times.field += t2.elapsed().as_secs_f64();
         let work_vertices = c.pos.len() as f64;
         let t3 = Instant::now();
-        let paired = pairing::pair_triangles(&c.pos, &c.tris, &c.feat, &fld);
-        let mut polys: Vec<Vec<u32>> = paired
-            .quads
-            .iter()
-            .map(|q| q.to_vec())
-            .chain(paired.tris.iter().map(|t| t.to_vec()))
-            .collect();
-        let mut pos = c.pos.clone();
-        optimize::improve_valence(&mut pos, &mut polys, &c.feat, &c.class, opts.valence_passes);
-        polys.retain(|f| !f.is_empty());
+        let (pos, polys) = layout(&c, &base_field, seed_angle(opts.seed), opts.valence_passes);
         let q = polys.iter().filter(|f| f.len() == 4).count();
         let t = polys.len() - q;
         let predicted = if opts.pure_quad {
@@ -1183,8 +1185,8 @@ fn quad_remesh_once(
     let Some(Round {
         mesh: c,
         pos,
-        mut polys,
-        unpaired,
+        polys,
+        mut unpaired,
         off,
     }) = result
     else {
@@ -1198,53 +1200,97 @@ fn quad_remesh_once(
             subdivisions: levels - 1,
             ..opts.clone()
         };
-        return quad_remesh_once(mesh, &fewer);
+        return quad_remesh(mesh, &fewer);
     }
-    let t3 = Instant::now();
     let surface = Surface {
         bvh: &bvh,
         tri_size: &tri_size,
     };
-    let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
-    let mut poly = if opts.pure_quad {
-        let mut poly = split_all(&pos, &polys, &class, &feat);
-        // Further splits start from the projected, lightly relaxed level before.
-        for _ in 1..levels {
+    let mut extract =
+        |c: &work::Compact, pos: Vec<DVec3>, mut polys: Vec<Vec<u32>>| -> (Poly, Vec<usize>) {
+            let t3 = Instant::now();
+            let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
+            let mut poly = if opts.pure_quad {
+                let mut poly = split_all(&pos, &polys, &class, &feat);
+                // Further splits start from the projected, lightly relaxed level before.
+                for _ in 1..levels {
+                    project_split(&mut poly, &surface);
+                    relax_polys(&mut poly, &surface, 1);
+                    let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
+                    poly = split_all(&poly.pos, &faces, &poly.class, &poly.feat);
+                }
+                poly
+            } else {
+                let mut faces = Faces::with_capacity(polys.len(), 4);
+                for f in &polys {
+                    faces.push(f);
+                }
+                Poly {
+                    pos,
+                    faces,
+                    class,
+                    feat,
+                }
+            };
+            times.extract += t3.elapsed().as_secs_f64();
+            let t4 = Instant::now();
+            // Project the split points first, then relax. Each point goes to the sheet that faces like
+            // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
+            // the plain closest point could be on the far side (the ring then folds flat); such a point
+            // stays where it is and the relaxation brings it to the surface.
             project_split(&mut poly, &surface);
-            relax_polys(&mut poly, &surface, 1);
-            let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
-            poly = split_all(&poly.pos, &faces, &poly.class, &poly.feat);
+            relax_polys(&mut poly, &surface, opts.relax_iterations);
+            // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
+            let mut bad = untangle(&mut poly, &surface);
+            for _ in 0..8 {
+                if bad.is_empty() || collapse_folds(&mut poly, &surface, &bad) == 0 {
+                    break;
+                }
+                bad = untangle(&mut poly, &surface);
+            }
+            times.relax += t4.elapsed().as_secs_f64();
+            (poly, bad)
+        };
+    let (mut poly, mut bad) = extract(&c, pos, polys);
+    // A handful of folds: the working mesh is smoothed once more and laid out again (see
+    // FOLD_RETRIES), keeping a count no further from the target.
+    let mut fold_retries = 0;
+    if bad.len() <= FOLD_RETRY_MAX {
+        while !bad.is_empty() && fold_retries < FOLD_RETRIES {
+            fold_retries += 1;
+            work.flip_valence();
+            work.relax(&surface);
+            let c2 = work.compact();
+            let adj = Adjacency::new(c2.pos.len(), &c2.tris);
+            let h = c2.size.iter().sum::<f64>() / c2.size.len().max(1) as f64;
+            let f2 = orientation_field(
+                &c2.pos,
+                &c2.tris,
+                &c2.class,
+                &c2.feat,
+                &adj,
+                h,
+                opts.smoothing_iterations,
+                1.0,
+            );
+            let (pos, polys) = layout(&c2, &f2, seed_angle(opts.seed), opts.valence_passes);
+            let q = polys.iter().filter(|f| f.len() == 4).count();
+            let t = polys.len() - q;
+            let predicted = if opts.pure_quad {
+                (4 * q + 3 * t) * 4usize.pow(levels - 1)
+            } else {
+                q + t
+            } as f64;
+            let off2 = predicted / target;
+            if (off2 - 1.0).abs() > (off - 1.0).abs().max(FACE_COUNT_TOLERANCE) {
+                continue;
+            }
+            let (p2, b2) = extract(&c2, pos, polys);
+            if b2.len() < bad.len() {
+                (poly, bad, unpaired) = (p2, b2, t);
+            }
         }
-        poly
-    } else {
-        let mut faces = Faces::with_capacity(polys.len(), 4);
-        for f in &polys {
-            faces.push(f);
-        }
-        Poly {
-            pos,
-            faces,
-            class,
-            feat,
-        }
-    };
-    times.extract += t3.elapsed().as_secs_f64();
-    let t4 = Instant::now();
-    // Project the split points first, then relax. Each point goes to the sheet that faces like
-    // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
-    // the plain closest point could be on the far side (the ring then folds flat); such a point
-    // stays where it is and the relaxation brings it to the surface.
-    project_split(&mut poly, &surface);
-    relax_polys(&mut poly, &surface, opts.relax_iterations);
-    // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
-    let mut bad = untangle(&mut poly, &surface);
-    for _ in 0..8 {
-        if bad.is_empty() || collapse_folds(&mut poly, &surface, &bad) == 0 {
-            break;
-        }
-        bad = untangle(&mut poly, &surface);
     }
-    times.relax = t4.elapsed().as_secs_f64();
 
     let out = Mesh {
         origin: mesh.origin,
@@ -1254,7 +1300,44 @@ fn quad_remesh_once(
     };
     let mut report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
     report.folded_faces = bad.len();
+    report.fold_retries = fold_retries;
     Ok((out, report))
+}
+
+/// The quad-dominant layout of the working mesh `c`: the field turned by `ang` radians,
+/// triangles paired along it, valences improved. Emptied polygons are dropped.
+fn layout(
+    c: &work::Compact,
+    base: &field::OrientationField,
+    ang: f64,
+    valence_passes: usize,
+) -> (Vec<DVec3>, Vec<Vec<u32>>) {
+    let turned;
+    let fld = if ang == 0.0 {
+        base
+    } else {
+        turned = field::OrientationField {
+            dir: base
+                .dir
+                .iter()
+                .zip(&base.normal)
+                .map(|(d, n)| (*d * ang.cos() + n.cross(*d) * ang.sin()).normalize_or_zero())
+                .collect(),
+            normal: base.normal.clone(),
+        };
+        &turned
+    };
+    let paired = pairing::pair_triangles(&c.pos, &c.tris, &c.feat, fld);
+    let mut polys: Vec<Vec<u32>> = paired
+        .quads
+        .iter()
+        .map(|q| q.to_vec())
+        .chain(paired.tris.iter().map(|t| t.to_vec()))
+        .collect();
+    let mut pos = c.pos.clone();
+    optimize::improve_valence(&mut pos, &mut polys, &c.feat, &c.class, valence_passes);
+    polys.retain(|f| !f.is_empty());
+    (pos, polys)
 }
 
 /// Projects split points onto the input, each to the sheet that faces like its faces; a point
