@@ -162,7 +162,11 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
             let mut s = f.clone();
             s.sort_unstable();
             s.dedup();
-            if s.len() < 3 || s.len() != f.len() || poly_area2(&pos, &f) <= area_eps {
+            // `poly_area2` is (2·area)².
+            if s.len() < 3
+                || s.len() != f.len()
+                || poly_area2(&pos, &f) <= 4.0 * area_eps * area_eps
+            {
                 rep.degenerate_faces += 1;
                 None
             } else {
@@ -265,6 +269,7 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
     ))
 }
 
+/// (2 · area)² of a polygon (fan of its corners).
 fn poly_area2(pos: &[DVec3], f: &[u32]) -> f64 {
     let mut n = DVec3::ZERO;
     for k in 1..f.len().saturating_sub(1) {

@@ -162,6 +162,28 @@ fn holes_in_a_quad_mesh_get_quad_patches() {
 }
 
 #[test]
+fn small_faces_are_not_degenerate() {
+    // A 1 mm cube beside a 5 m torus: its faces' area, 1e-6 m², is 2·10⁴ times the bound for
+    // a degenerate face (1e-12 of the diagonal squared), though (2·area)² is under it.
+    let mut m = quad_torus(48, 16);
+    let cube = montedoro_geom::synthetic::shapes::box_quads(DVec3::ZERO, DVec3::splat(1e-3));
+    let base = m.positions.len() as u32;
+    m.positions.extend(&cube.positions);
+    for f in cube.faces.iter() {
+        let g: Vec<u32> = f.iter().map(|&v| v + base).collect();
+        m.faces.push(&g);
+    }
+    let opts = RepairOptions {
+        min_component_faces: 0,
+        min_component_area: 0.0,
+        ..Default::default()
+    };
+    let (out, rep) = repair(&m, &opts).unwrap();
+    assert_eq!(rep.degenerate_faces, 0);
+    assert_eq!(out.face_count(), m.face_count());
+}
+
+#[test]
 fn a_pinched_hole_in_a_quad_mesh_is_two_quad_patches() {
     // Two quads that meet only at a corner: their hole passes twice through that vertex.
     let m = quad_torus(48, 16);

@@ -936,7 +936,8 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
 /// [`FOLD_RETRY_MAX`]): folds that untangling and collapses cannot undo depend on where the
 /// singular vertices fall. First the working mesh is smoothed once more and laid out again
 /// (the 1 M-triangle statue at 100k quads: one fold, none after one retry); then, on a small
-/// working mesh only, whole runs with the next seeds follow, whose calibration takes other
+/// working mesh from a small input only ([`SMALL_WORK`], [`SMALL_INPUT`]), whole runs with the
+/// next seeds follow, whose calibration takes other
 /// paths (the statue graph's quad decimation: two folds after both smoothed layouts, none with
 /// seeds 1 to 5). The layout with fewest folds is kept. Tens of folds come from parts
 /// thinner than the quads and stay whatever the layout (Max Planck at 40k quads: 25, then 25
@@ -952,6 +953,10 @@ fn seed_angle(seed: u64) -> f64 {
 /// runs are cheap.
 const SMALL_WORK: usize = 20_000;
 
+/// Inputs under this many triangles are small: their preparation (the distance tree, the
+/// thickness caps) is cheap enough to repeat in a whole run.
+const SMALL_INPUT: usize = 100_000;
+
 /// Most folded faces for which [`FOLD_RETRIES`] applies.
 pub const FOLD_RETRY_MAX: usize = 8;
 
@@ -964,11 +969,12 @@ pub fn quad_remesh(
     // Folds left on a small working mesh: whole runs again with the field turned by the next
     // seeds, which take other calibration paths and so other working meshes (smoothing the
     // same one again did not clear the statue graph's quad decimation; seeds 1 to 5 all did).
-    // Small meshes only, where a run is cheap.
+    // Small working meshes of small inputs only, where a whole run is cheap.
     let mut runs = 0;
     let mut tries = best.1.fold_retries;
     while (1..=FOLD_RETRY_MAX).contains(&best.1.folded_faces)
         && best.1.working_triangles < 2 * SMALL_WORK
+        && mesh.faces.indices().len() < 3 * SMALL_INPUT
         && runs < FOLD_RETRIES
     {
         runs += 1;
