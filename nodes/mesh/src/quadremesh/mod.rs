@@ -951,11 +951,11 @@ fn seed_angle(seed: u64) -> f64 {
 
 /// Working meshes under this many vertices are small: their calibration rounds and whole
 /// runs are cheap.
-const SMALL_WORK: usize = 20_000;
+pub const SMALL_WORK: usize = 20_000;
 
 /// Inputs under this many triangles are small: their preparation (the distance tree, the
 /// thickness caps) is cheap enough to repeat in a whole run.
-const SMALL_INPUT: usize = 100_000;
+pub const SMALL_INPUT: usize = 100_000;
 
 /// Most folded faces for which [`FOLD_RETRIES`] applies.
 pub const FOLD_RETRY_MAX: usize = 8;
