@@ -115,6 +115,16 @@ fn quad_torus(nu: u32, nv: u32) -> Mesh {
     }
 }
 
+/// The faces of `m` but those in `gone`.
+fn faces_without(m: &Mesh, gone: &[usize]) -> Vec<Vec<u32>> {
+    m.faces
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| !gone.contains(f))
+        .map(|(_, f)| f.to_vec())
+        .collect()
+}
+
 #[test]
 fn holes_in_a_quad_mesh_get_quad_patches() {
     let m = quad_torus(48, 16);
@@ -124,13 +134,7 @@ fn holes_in_a_quad_mesh_get_quad_patches() {
     let mut gone = vec![at(2, 3)];
     gone.extend((0..3).map(|k| at(10 + k, 5)));
     gone.extend((0..16).map(|k| at(20 + k / 4, 8 + k % 4)));
-    let faces: Vec<Vec<u32>> = m
-        .faces
-        .iter()
-        .enumerate()
-        .filter(|(f, _)| !gone.contains(f))
-        .map(|(_, f)| f.to_vec())
-        .collect();
+    let faces = faces_without(&m, &gone);
     let holed = rebuild(&m, &faces);
     let (out, rep) = repair(&holed, &RepairOptions::default()).unwrap();
     assert_eq!(rep.holes_filled, 3);
@@ -189,14 +193,7 @@ fn a_pinched_hole_in_a_quad_mesh_is_two_quad_patches() {
     let m = quad_torus(48, 16);
     let nv = 16;
     let at = |i: u32, j: u32| (i * nv + j) as usize;
-    let gone = [at(5, 5), at(6, 6)];
-    let faces: Vec<Vec<u32>> = m
-        .faces
-        .iter()
-        .enumerate()
-        .filter(|(f, _)| !gone.contains(f))
-        .map(|(_, f)| f.to_vec())
-        .collect();
+    let faces = faces_without(&m, &[at(5, 5), at(6, 6)]);
     let (out, rep) = repair(&rebuild(&m, &faces), &RepairOptions::default()).unwrap();
     assert_eq!(rep.holes_filled, 2);
     assert_clean(&out);

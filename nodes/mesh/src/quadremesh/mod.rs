@@ -1115,30 +1115,12 @@ fn quad_remesh_once(
         }
         times.remesh += t1.elapsed().as_secs_f64();
         let t2 = Instant::now();
-        let c = work.compact();
-        let adj = Adjacency::new(c.pos.len(), &c.tris);
-        let h = c.size.iter().sum::<f64>() / c.size.len().max(1) as f64;
-        let base_field = orientation_field(
-            &c.pos,
-            &c.tris,
-            &c.class,
-            &c.feat,
-            &adj,
-            h,
-            opts.smoothing_iterations,
-            1.0,
-        );
+        let (c, base_field) = compact_with_field(&work, opts.smoothing_iterations);
         times.field += t2.elapsed().as_secs_f64();
         let work_vertices = c.pos.len() as f64;
         let t3 = Instant::now();
         let (pos, polys) = layout(&c, &base_field, seed_angle(opts.seed), opts.valence_passes);
-        let q = polys.iter().filter(|f| f.len() == 4).count();
-        let t = polys.len() - q;
-        let predicted = if opts.pure_quad {
-            (4 * q + 3 * t) * 4usize.pow(levels - 1)
-        } else {
-            q + t
-        } as f64;
+        let (predicted, t) = predicted_faces(&polys, opts.pure_quad, levels);
         times.extract += t3.elapsed().as_secs_f64();
         let off = predicted / target;
         if best
@@ -1266,27 +1248,9 @@ fn quad_remesh_once(
             fold_retries += 1;
             work.flip_valence();
             work.relax(&surface);
-            let c2 = work.compact();
-            let adj = Adjacency::new(c2.pos.len(), &c2.tris);
-            let h = c2.size.iter().sum::<f64>() / c2.size.len().max(1) as f64;
-            let f2 = orientation_field(
-                &c2.pos,
-                &c2.tris,
-                &c2.class,
-                &c2.feat,
-                &adj,
-                h,
-                opts.smoothing_iterations,
-                1.0,
-            );
+            let (c2, f2) = compact_with_field(&work, opts.smoothing_iterations);
             let (pos, polys) = layout(&c2, &f2, seed_angle(opts.seed), opts.valence_passes);
-            let q = polys.iter().filter(|f| f.len() == 4).count();
-            let t = polys.len() - q;
-            let predicted = if opts.pure_quad {
-                (4 * q + 3 * t) * 4usize.pow(levels - 1)
-            } else {
-                q + t
-            } as f64;
+            let (predicted, t) = predicted_faces(&polys, opts.pure_quad, levels);
             let off2 = predicted / target;
             if (off2 - 1.0).abs() > (off - 1.0).abs().max(FACE_COUNT_TOLERANCE) {
                 continue;
@@ -1308,6 +1272,40 @@ fn quad_remesh_once(
     report.folded_faces = bad.len();
     report.fold_retries = fold_retries;
     Ok((out, report))
+}
+
+/// The alive part of the working mesh, compacted, and its orientation field (unturned).
+fn compact_with_field(
+    work: &WorkMesh,
+    smoothing_iterations: usize,
+) -> (work::Compact, field::OrientationField) {
+    let c = work.compact();
+    let adj = Adjacency::new(c.pos.len(), &c.tris);
+    let h = c.size.iter().sum::<f64>() / c.size.len().max(1) as f64;
+    let fld = orientation_field(
+        &c.pos,
+        &c.tris,
+        &c.class,
+        &c.feat,
+        &adj,
+        h,
+        smoothing_iterations,
+        1.0,
+    );
+    (c, fld)
+}
+
+/// Output faces a layout will give after `levels` splits (pure quad: a quad makes 4, a
+/// triangle 3, and each further split multiplies by 4), and its polygons that are not quads.
+fn predicted_faces(polys: &[Vec<u32>], pure_quad: bool, levels: u32) -> (f64, usize) {
+    let q = polys.iter().filter(|f| f.len() == 4).count();
+    let t = polys.len() - q;
+    let n = if pure_quad {
+        (4 * q + 3 * t) * 4usize.pow(levels - 1)
+    } else {
+        q + t
+    };
+    (n as f64, t)
 }
 
 /// The quad-dominant layout of the working mesh `c`: the field turned by `ang` radians,
