@@ -32,12 +32,18 @@ pub fn node() -> Arc<dyn NodeType> {
                 ..Default::default()
             };
             let (out, rep) = decimate(mesh, &opts).map_err(|e| NodeError::Input(e.to_string()))?;
+            if rep.folded_faces > 0 {
+                ctx.warn(format!(
+                    "{} quads stay folded against the input (parts thinner than the quads there); more faces follow them better",
+                    rep.folded_faces
+                ));
+            }
             if !rep.target_met {
                 ctx.warn(format!("target of {} faces not reached: stopped at {} (further collapses would break the mesh)", rep.target_faces, rep.output_faces));
             }
             ctx.metric(
                 "decimate",
-                serde_json::json!({ "input_faces": rep.input_faces, "target_faces": rep.target_faces, "output_faces": rep.output_faces, "target_met": rep.target_met, "collapses": rep.collapses, "max_error": rep.max_error }),
+                serde_json::json!({ "input_faces": rep.input_faces, "target_faces": rep.target_faces, "output_faces": rep.output_faces, "target_met": rep.target_met, "collapses": rep.collapses, "max_error": rep.max_error, "folded_faces": rep.folded_faces }),
             );
             Ok(Outputs::new().with("mesh", MeshValue(out)))
         },

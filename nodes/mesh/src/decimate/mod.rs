@@ -134,6 +134,9 @@ pub struct DecimateReport {
     pub max_error: f64,
     /// Peak bytes of the working arrays (positions, faces, adjacency, quadrics, heap).
     pub working_bytes: usize,
+    /// Quad mode: faces the remesh left folded against the input (see
+    /// [`crate::quadremesh::QuadRemeshReport::folded_faces`]); 0 for triangles.
+    pub folded_faces: usize,
 }
 
 /// Why [`decimate`] refused.

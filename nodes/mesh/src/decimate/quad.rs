@@ -30,6 +30,7 @@ pub(crate) fn decimate_quads(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, Deci
         frozen_vertices: 0,
         max_error: 0.0,
         working_bytes: 0,
+        folded_faces: 0,
     };
     if report.target_met || target >= nf {
         return (mesh.clone(), report);
@@ -40,7 +41,7 @@ pub(crate) fn decimate_quads(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, Deci
         subdivisions: opts.quad_subdivisions,
         ..Default::default()
     };
-    let Ok((out, _)) = quad_remesh(mesh, &qopts) else {
+    let Ok((out, qrep)) = quad_remesh(mesh, &qopts) else {
         // Input the remesher refuses (non-manifold, inconsistent): leave it unchanged and say so.
         return (mesh.clone(), report);
     };
@@ -51,6 +52,7 @@ pub(crate) fn decimate_quads(mesh: &Mesh, opts: &DecimateOptions) -> (Mesh, Deci
         .map(|p| bvh.closest(*p).map_or(0.0, |c| c.distance_squared.sqrt()))
         .reduce(|| 0.0, f64::max);
     report.output_faces = out.face_count();
+    report.folded_faces = qrep.folded_faces;
     report.target_met = (report.output_faces as f64 - target as f64).abs() <= 0.05 * target as f64;
     report.collapses = nf.saturating_sub(report.output_faces);
     (out, report)

@@ -1072,6 +1072,7 @@ fn decimate_in_blocks(
         frozen_vertices,
         max_error: 0.0,
         working_bytes: 0,
+        folded_faces: 0,
     };
     let mut tally = Tally::default();
     let mut alive_faces = nf;
