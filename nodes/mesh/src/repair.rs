@@ -1016,27 +1016,9 @@ fn fill_quads(
     }
     let new_vertices: Vec<u32> = (nv0 as u32..pos.len() as u32).collect();
     // Umbrella fairing of the ring vertices on the triangle patch (the loop fixed).
-    let mut nbrs: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
-    for f in &patch {
-        for k in 0..f.len() {
-            let (a, b) = (f[k], f[(k + 1) % f.len()]);
-            nbrs.entry(a).or_default().push(b);
-            nbrs.entry(b).or_default().push(a);
-        }
-    }
-    for l in nbrs.values_mut() {
-        l.sort_unstable();
-        l.dedup();
-    }
-    for _ in 0..10 {
-        for &v in &new_vertices {
-            if let Some(ns) = nbrs.get(&v) {
-                let avg = ns.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / ns.len() as f64;
-                let q = pos[v as usize].lerp(avg, 0.5);
-                pos[v as usize] = bvh.closest(q).map_or(q, |h| h.point);
-            }
-        }
-    }
+    umbrella_fair(pos, &patch, &new_vertices, 10, |q| {
+        bvh.closest(q).map_or(q, |h| h.point)
+    });
     let closing = best_ladder(&outer, pos, edges);
     match closing {
         Some(quads) if patch.iter().all(|f| good(pos, f)) => {
@@ -1213,30 +1195,41 @@ fn fill_one(
         new_vertices.push(fixed as u32 - 1);
     }
     // Umbrella fairing of the new vertices (loop vertices fixed).
-    if !new_vertices.is_empty() {
-        let mut nbrs: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
-        for t in &tris {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                nbrs.entry(a).or_default().push(b);
-                nbrs.entry(b).or_default().push(a);
-            }
+    let tris: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
+    umbrella_fair(pos, &tris, &new_vertices, 30, |q| q);
+    finish_patch(faces, edges, tris);
+}
+
+/// Umbrella fairing: `iterations` times, each of `movable` moves halfway to the mean of its
+/// neighbours along the edges of `patch` (every edge at a movable vertex is interior, so each
+/// neighbour counts twice, alike), and is then put where `place` says (a projection, or
+/// where it is).
+fn umbrella_fair(
+    pos: &mut [DVec3],
+    patch: &[Vec<u32>],
+    movable: &[u32],
+    iterations: usize,
+    place: impl Fn(DVec3) -> DVec3,
+) {
+    if movable.is_empty() {
+        return;
+    }
+    let mut nbrs: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+    for f in patch {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            nbrs.entry(a).or_default().push(b);
+            nbrs.entry(b).or_default().push(a);
         }
-        for _ in 0..30 {
-            for &v in &new_vertices {
-                if let Some(ns) = nbrs.get(&v) {
-                    let avg = ns.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / ns.len() as f64;
-                    pos[v as usize] = pos[v as usize].lerp(avg, 0.5);
-                }
+    }
+    for _ in 0..iterations {
+        for &v in movable {
+            if let Some(ns) = nbrs.get(&v) {
+                let avg = ns.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / ns.len() as f64;
+                pos[v as usize] = place(pos[v as usize].lerp(avg, 0.5));
             }
         }
     }
-    for t in &tris {
-        for k in 0..3 {
-            edges.insert(key(t[k], t[(k + 1) % 3]));
-        }
-    }
-    faces.extend(tris.iter().map(|t| t.to_vec()));
 }
 
 /// Delaunay-style flips of interior patch edges (maximise the smaller opposite angle sum).
