@@ -525,6 +525,48 @@ fn armadillo_two_splits_leave_no_fold() {
     check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);
 }
 
+/// Largest distance from an input vertex to the output surface, and the output's mean side.
+fn missed_by(input: &Mesh, out: &Mesh) -> (f64, f64) {
+    let bvh = TriangleBvh::new(out);
+    let worst = input
+        .positions
+        .iter()
+        .map(|&p| bvh.closest(p).expect("closest").point.distance(p))
+        .fold(0.0, f64::max);
+    let (mut sum, mut n) = (0.0, 0);
+    for f in out.faces.iter() {
+        for k in 0..f.len() {
+            sum +=
+                out.positions[f[k] as usize].distance(out.positions[f[(k + 1) % f.len()] as usize]);
+            n += 1;
+        }
+    }
+    (worst, sum / n as f64)
+}
+
+#[test]
+fn a_spike_thinner_than_a_quad_keeps_its_tip() {
+    // A sphere whose pole is pulled out into a needle about two quads long and much thinner
+    // than one: the faces around it cut it off unless a vertex goes onto the tip.
+    let mut m = uv_sphere(DVec3::ZERO, 1.0, 48, 32);
+    m.positions[0] = DVec3::Z * 1.35;
+    for s in [1, 2] {
+        let o = QuadRemeshOptions {
+            target_faces: 800,
+            subdivisions: s,
+            ..Default::default()
+        };
+        let (out, rep) = quad_remesh(&m, &o).expect("remesh");
+        check_sound(&m, &out, 800, FACE_COUNT_TOLERANCE);
+        let (worst, side) = missed_by(&m, &out);
+        assert!(rep.snapped_vertices > 0, "{rep:?}");
+        assert!(
+            worst < 0.25 * side,
+            "s={s}: tip missed by {worst} with sides of {side}"
+        );
+    }
+}
+
 fn noisy(mut m: Mesh, amp: f64, seed: u64) -> Mesh {
     let mut rng = Rng::new(seed);
     for p in &mut m.positions {

@@ -9,12 +9,12 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("QuadRemesh", 6)
+        NodeSpec::new("QuadRemesh", 7)
             .name("Quad remesh")
             .category("Mesh")
             .doc("Remeshes into quads aligned to principal curvature and sharp creases, at a target face count, with adaptive density like Rhino's adaptive size (0 = uniform, 100 = small quads where curvature is high). Closed stays closed; open boundaries and creases are kept; deterministic.")
             .input("mesh", MESH, "The mesh (manifold).")
-            .param(ParamSpec::int("faces", 10_000, 6, 10_000_000, "Target face count, met within about 2 %; parts thinner than about two quads get smaller quads so they stay round, which can raise the count. Default 10 000."))
+            .param(ParamSpec::int("faces", 10_000, 6, 10_000_000, "Target face count, met within 1 %; parts thinner than about two quads get smaller quads so they stay round, which can raise the count. Default 10 000."))
             .param(ParamSpec::float("adaptive", 0.0, 0.0, 100.0, "Adaptive size 0–100: 0 = uniform quads, 100 = strongly smaller quads where curvature is high. Default 0."))
             .param(ParamSpec::bool("pure_quad", true, "Only quads (true, default); false allows a few triangles (quad-dominant)."))
             .param(ParamSpec::float("crease_angle", 40.0, 0.0, 180.0, "Dihedral angle in degrees above which an edge is a sharp crease to keep. Default 40."))
@@ -35,7 +35,7 @@ pub fn node() -> Arc<dyn NodeType> {
                 serde_json::json!({
                     "faces": r.faces, "quads": r.quads, "triangles": r.triangles, "quad_share": r.quad_share,
                     "valence4_share": r.valence4_share, "singularities": r.singularities, "method": format!("{:?}", r.method), "subdivisions": r.subdivisions,
-                    "folded_faces": r.folded_faces, "fold_retries": r.fold_retries,
+                    "folded_faces": r.folded_faces, "fold_retries": r.fold_retries, "snapped_vertices": r.snapped_vertices,
                 }),
             );
             if r.folded_faces > 0 {

@@ -44,6 +44,7 @@
 mod field;
 mod optimize;
 mod pairing;
+mod snap;
 mod work;
 
 use glam::DVec3;
@@ -183,6 +184,9 @@ pub struct QuadRemeshReport {
     /// Layouts made again with the field turned a little (see [`FOLD_RETRIES`]) because the
     /// first left folds.
     pub fold_retries: usize,
+    /// Output vertices moved onto input points that the faces cut off (tips and rims thinner
+    /// than a quad), so the output comes as close to every input point as to every vertex.
+    pub snapped_vertices: usize,
     /// Time per phase.
     pub times: PhaseTimes,
 }
@@ -1047,6 +1051,11 @@ fn quad_remesh_once(
     };
     let (feat, boundary) = features(&inp, opts.crease_angle_deg, 2.0 * base);
     let feature_edges = feat.len();
+    let mut on_feature = vec![false; inp.pos.len()];
+    for &(a, b) in &feat {
+        on_feature[a as usize] = true;
+        on_feature[b as usize] = true;
+    }
     let bvh = TriangleBvh::new(&tri_mesh);
     let cap = thickness_caps(&inp, &bvh, THIN_FLOOR * base);
     let sizes: Vec<f64> = vertex_sizes(&inp, base, opts.adaptive)
@@ -1194,52 +1203,56 @@ fn quad_remesh_once(
         bvh: &bvh,
         tri_size: &tri_size,
     };
-    let mut extract =
-        |c: &work::Compact, pos: Vec<DVec3>, mut polys: Vec<Vec<u32>>| -> (Poly, Vec<usize>) {
-            let t3 = Instant::now();
-            let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
-            let mut poly = if opts.pure_quad {
-                let mut poly = split_all(&pos, &polys, &class, &feat);
-                // Further splits start from the projected, lightly relaxed level before.
-                for _ in 1..levels {
-                    project_split(&mut poly, &surface);
-                    relax_polys(&mut poly, &surface, 1);
-                    let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
-                    poly = split_all(&poly.pos, &faces, &poly.class, &poly.feat);
-                }
-                poly
-            } else {
-                let mut faces = Faces::with_capacity(polys.len(), 4);
-                for f in &polys {
-                    faces.push(f);
-                }
-                Poly {
-                    pos,
-                    faces,
-                    class,
-                    feat,
-                }
-            };
-            times.extract += t3.elapsed().as_secs_f64();
-            let t4 = Instant::now();
-            // Project the split points first, then relax. Each point goes to the sheet that faces like
-            // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
-            // the plain closest point could be on the far side (the ring then folds flat); such a point
-            // stays where it is and the relaxation brings it to the surface.
-            project_split(&mut poly, &surface);
-            relax_polys(&mut poly, &surface, opts.relax_iterations);
-            // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
-            let mut bad = untangle(&mut poly, &surface);
-            for _ in 0..8 {
-                if bad.is_empty() || collapse_folds(&mut poly, &surface, &bad) == 0 {
-                    break;
-                }
-                bad = untangle(&mut poly, &surface);
+    let mut extract = |c: &work::Compact,
+                       pos: Vec<DVec3>,
+                       mut polys: Vec<Vec<u32>>|
+     -> (Poly, Vec<usize>, usize) {
+        let t3 = Instant::now();
+        let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
+        let mut poly = if opts.pure_quad {
+            let mut poly = split_all(&pos, &polys, &class, &feat);
+            // Further splits start from the projected, lightly relaxed level before.
+            for _ in 1..levels {
+                project_split(&mut poly, &surface);
+                relax_polys(&mut poly, &surface, 1);
+                let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
+                poly = split_all(&poly.pos, &faces, &poly.class, &poly.feat);
             }
-            times.relax += t4.elapsed().as_secs_f64();
-            (poly, bad)
+            poly
+        } else {
+            let mut faces = Faces::with_capacity(polys.len(), 4);
+            for f in &polys {
+                faces.push(f);
+            }
+            Poly {
+                pos,
+                faces,
+                class,
+                feat,
+            }
         };
-    let (mut poly, mut bad) = extract(&c, pos, polys);
+        times.extract += t3.elapsed().as_secs_f64();
+        let t4 = Instant::now();
+        // Project the split points first, then relax. Each point goes to the sheet that faces like
+        // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
+        // the plain closest point could be on the far side (the ring then folds flat); such a point
+        // stays where it is and the relaxation brings it to the surface.
+        project_split(&mut poly, &surface);
+        relax_polys(&mut poly, &surface, opts.relax_iterations);
+        // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
+        let mut bad = untangle(&mut poly, &surface);
+        for _ in 0..8 {
+            if bad.is_empty() || collapse_folds(&mut poly, &surface, &bad) == 0 {
+                break;
+            }
+            bad = untangle(&mut poly, &surface);
+        }
+        // Tips and rims thinner than a quad that the faces cut off get a vertex.
+        let snapped = snap::snap_missed(&mut poly, &inp.pos, &on_feature, &surface);
+        times.relax += t4.elapsed().as_secs_f64();
+        (poly, bad, snapped)
+    };
+    let (mut poly, mut bad, mut snapped) = extract(&c, pos, polys);
     // A handful of folds: the working mesh is smoothed once more and laid out again (see
     // FOLD_RETRIES), keeping a count no further from the target.
     let mut fold_retries = 0;
@@ -1255,9 +1268,9 @@ fn quad_remesh_once(
             if (off2 - 1.0).abs() > (off - 1.0).abs().max(FACE_COUNT_TOLERANCE) {
                 continue;
             }
-            let (p2, b2) = extract(&c2, pos, polys);
+            let (p2, b2, s2) = extract(&c2, pos, polys);
             if b2.len() < bad.len() {
-                (poly, bad, unpaired) = (p2, b2, t);
+                (poly, bad, snapped, unpaired) = (p2, b2, s2, t);
             }
         }
     }
@@ -1271,6 +1284,7 @@ fn quad_remesh_once(
     let mut report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
     report.folded_faces = bad.len();
     report.fold_retries = fold_retries;
+    report.snapped_vertices = snapped;
     Ok((out, report))
 }
 
@@ -1441,6 +1455,7 @@ fn summarize(
         },
         folded_faces: 0,
         fold_retries: 0,
+        snapped_vertices: 0,
         times,
     }
 }

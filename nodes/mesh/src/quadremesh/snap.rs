@@ -1,0 +1,318 @@
+//! Pulling the output onto input points it misses.
+//!
+//! Projection and relaxation put every output vertex on the input, but the faces between them
+//! can still cut off what is smaller than a quad: the tip of a horn, a claw, the rim of a thin
+//! fold. There the input is far from the output although no output vertex is far from the input,
+//! and the symmetric (Hausdorff) distance is set by those points. The nearest output vertex of
+//! such a point moves onto it (or halfway, on the input), when that turns no face, leaves every
+//! corner convex and uncovers no input point its faces covered.
+
+use super::work::{FEATURE, SMOOTH, Surface};
+use super::{Poly, face_folded, newell};
+use glam::DVec3;
+use montedoro_geom::Mesh;
+use montedoro_geom::spatial::{TriangleBvh, closest_point_on_triangle};
+use rayon::prelude::*;
+
+/// An input point is missed when it lies further from the output than this share of the
+/// nearest output face's mean side (or of the mean side of all faces, if smaller: big flat
+/// quads beside a rounded rim would otherwise miss it by more than small quads may).
+const MISS_RATIO: f64 = 0.2;
+
+/// How far from the output an input point may lie: [`MISS_RATIO`] of the local face side, or
+/// of the mean side `mean_side` where that is smaller.
+#[derive(Clone, Copy)]
+struct Threshold {
+    mean_side: f64,
+}
+
+impl Threshold {
+    fn of(self, side: f64) -> f64 {
+        MISS_RATIO * side.min(self.mean_side)
+    }
+}
+
+/// Rounds of snapping: a vertex moved in one round can leave its neighbours' faces missing the
+/// rest of a long tip, which the next round's distances see.
+const ROUNDS: usize = 6;
+
+/// Moves output vertices onto the input points (`input`; `on_feature` marks those on creases
+/// and boundaries) that the output misses, the farthest first, one vertex per neighbourhood a
+/// round. Returns the vertices moved.
+pub(super) fn snap_missed(
+    poly: &mut Poly,
+    input: &[DVec3],
+    on_feature: &[bool],
+    surface: &Surface<'_>,
+) -> usize {
+    let n = poly.pos.len();
+    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (fi, f) in poly.faces.iter().enumerate() {
+        for &v in f {
+            faces_of[v as usize].push(fi as u32);
+        }
+    }
+    let mean_side = (0..poly.faces.len())
+        .map(|fi| face_side(poly, fi))
+        .sum::<f64>()
+        / poly.faces.len().max(1) as f64;
+    if mean_side <= 0.0 || !mean_side.is_finite() {
+        return 0;
+    }
+    let threshold = Threshold { mean_side };
+    let mut total = 0;
+    // Vertices already snapped stay: moving them again would trade one missed point for another.
+    let mut snapped = vec![false; n];
+    for round in 0..ROUNDS {
+        let bvh = TriangleBvh::new(&Mesh {
+            positions: poly.pos.clone(),
+            faces: poly.faces.clone(),
+            ..Default::default()
+        });
+        let mut moved = 0;
+        if round == 0 {
+            moved += pull_strays(poly, &faces_of, surface, &bvh, threshold);
+        }
+        // A point this close to the output is not missed unless its face is under half the
+        // mean size, and the bounded query is cheap.
+        let radius = 0.5 * MISS_RATIO * mean_side;
+        let mut missed: Vec<(f64, u32, u32)> = input
+            .par_iter()
+            .enumerate()
+            .filter_map(|(i, &p)| {
+                if bvh.closest_within(p, radius).is_some() {
+                    return None;
+                }
+                let hit = bvh.closest(p)?;
+                let d = hit.point.distance(p);
+                (d > threshold.of(face_side(poly, hit.face))).then_some((
+                    d,
+                    i as u32,
+                    hit.face as u32,
+                ))
+            })
+            .collect();
+        missed.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut locked = vec![false; n];
+        for &(miss, i, fi) in &missed {
+            let p = input[i as usize];
+            let mut candidates: Vec<u32> = poly
+                .faces
+                .face(fi as usize)
+                .iter()
+                .copied()
+                .filter(|&v| {
+                    // A crease vertex stays on its crease: it moves onto crease points only.
+                    let c = poly.class[v as usize];
+                    let movable = c == SMOOTH || (c == FEATURE && on_feature[i as usize]);
+                    movable && !locked[v as usize] && !snapped[v as usize]
+                })
+                .collect();
+            candidates.sort_by(|&a, &b| {
+                let (da, db) = (
+                    poly.pos[a as usize].distance(p),
+                    poly.pos[b as usize].distance(p),
+                );
+                da.total_cmp(&db).then(a.cmp(&b))
+            });
+            // The nearest corner onto the point, else another corner, else halfway (on the
+            // surface), which the next round can take further.
+            let tries = candidates
+                .iter()
+                .map(|&v| (v, 1.0))
+                .chain(candidates.iter().map(|&v| (v, 0.5)));
+            for (v, t) in tries {
+                let around = &faces_of[v as usize];
+                let q = if t < 1.0 {
+                    let half = poly.pos[v as usize].lerp(p, t);
+                    match surface.project_facing(half, vertex_normal(poly, around)) {
+                        Some(q) => q,
+                        None => continue,
+                    }
+                } else {
+                    p
+                };
+                if try_move(poly, around, v, q, surface, &bvh, threshold, miss) {
+                    snapped[v as usize] = t == 1.0;
+                    moved += 1;
+                    // Its neighbours wait for the next round's distances.
+                    for &g in around {
+                        for &w in poly.faces.face(g as usize) {
+                            locked[w as usize] = true;
+                        }
+                    }
+                    break;
+                }
+            }
+        }
+        total += moved;
+        if moved == 0 {
+            break;
+        }
+    }
+    total
+}
+
+/// Output vertices that projection left off the input (their move would have flipped a face, or
+/// the closest sheet faced away) go to the closest input point, or halfway there on the input,
+/// where [`try_move`] allows. Returns the vertices moved.
+fn pull_strays(
+    poly: &mut Poly,
+    faces_of: &[Vec<u32>],
+    surface: &Surface<'_>,
+    bvh: &TriangleBvh,
+    threshold: Threshold,
+) -> usize {
+    let strays: Vec<(u32, DVec3, f64)> = (0..poly.pos.len())
+        .into_par_iter()
+        .filter_map(|v| {
+            let around = &faces_of[v];
+            if around.is_empty() || poly.class[v] != SMOOTH {
+                return None;
+            }
+            let side = around
+                .iter()
+                .map(|&g| face_side(poly, g as usize))
+                .sum::<f64>()
+                / around.len() as f64;
+            let hit = surface.bvh.closest(poly.pos[v])?;
+            let d = hit.point.distance(poly.pos[v]);
+            (d > threshold.of(side)).then_some((v as u32, hit.point, d))
+        })
+        .collect();
+    let mut moved = 0;
+    for (v, q, miss) in strays {
+        let around = &faces_of[v as usize];
+        let half = surface.project_facing(
+            poly.pos[v as usize].lerp(q, 0.5),
+            vertex_normal(poly, around),
+        );
+        if try_move(poly, around, v, q, surface, bvh, threshold, miss)
+            || half.is_some_and(|h| try_move(poly, around, v, h, surface, bvh, threshold, miss))
+        {
+            moved += 1;
+        }
+    }
+    moved
+}
+
+/// Sum of the normals of faces `around` a vertex.
+fn vertex_normal(poly: &Poly, around: &[u32]) -> DVec3 {
+    around
+        .iter()
+        .map(|&g| newell(&poly.pos, poly.faces.face(g as usize)))
+        .sum()
+}
+
+/// Mean side of face `fi`.
+fn face_side(poly: &Poly, fi: usize) -> f64 {
+    let f = poly.faces.face(fi);
+    (0..f.len())
+        .map(|i| poly.pos[f[i] as usize].distance(poly.pos[f[(i + 1) % f.len()] as usize]))
+        .sum::<f64>()
+        / f.len() as f64
+}
+
+/// Whether face `fi` with normal `n` faces like the input triangle closest to its centre (the
+/// plain test of folds, which [`face_folded`]'s mean normal around the centre can miss).
+fn faces_input(poly: &Poly, fi: usize, n: DVec3, surface: &Surface<'_>) -> bool {
+    let f = poly.faces.face(fi);
+    let c = f.iter().map(|&v| poly.pos[v as usize]).sum::<DVec3>() / f.len() as f64;
+    surface
+        .bvh
+        .closest(c)
+        .is_none_or(|h| surface.bvh.triangle_normal(h.triangle).dot(n) > 0.0)
+}
+
+/// Distance from `x` to the faces `around` (fan-triangulated).
+fn distance_to_faces(poly: &Poly, around: &[u32], x: DVec3) -> f64 {
+    let mut best = f64::INFINITY;
+    for &g in around {
+        let f = poly.faces.face(g as usize);
+        let p = |k: usize| poly.pos[f[k] as usize];
+        for k in 1..f.len() - 1 {
+            let (q, _) = closest_point_on_triangle(x, p(0), p(k), p(k + 1));
+            best = best.min(q.distance(x));
+        }
+    }
+    best
+}
+
+/// Moves vertex `v` to `p` unless a face around it (`around`) would turn against its old normal
+/// or fold (see [`face_folded`]), or the move would uncover an input point by more than half the
+/// distance `miss` it mends: a point that the faces around `v` held within `threshold` of their
+/// size and that no other face of `out` (the output as it was before this round's moves) holds.
+/// (A long tip cannot be reached without uncovering a little of its foot; the worst distance
+/// there at least halves, and the next round mends the foot.)
+#[allow(clippy::too_many_arguments)]
+fn try_move(
+    poly: &mut Poly,
+    around: &[u32],
+    v: u32,
+    p: DVec3,
+    surface: &Surface<'_>,
+    out: &TriangleBvh,
+    threshold: Threshold,
+    miss: f64,
+) -> bool {
+    let old_p = poly.pos[v as usize];
+    let old_n: Vec<DVec3> = around
+        .iter()
+        .map(|&g| newell(&poly.pos, poly.faces.face(g as usize)))
+        .collect();
+    let side = around
+        .iter()
+        .map(|&g| face_side(poly, g as usize))
+        .sum::<f64>()
+        / around.len().max(1) as f64;
+    let thr = threshold.of(side);
+    // The input points under the faces around v, before the move.
+    let ring: Vec<DVec3> = around
+        .iter()
+        .flat_map(|&g| poly.faces.face(g as usize).to_vec())
+        .map(|w| poly.pos[w as usize])
+        .collect();
+    let centre = ring.iter().sum::<DVec3>() / ring.len().max(1) as f64;
+    let reach = ring
+        .iter()
+        .chain([&p])
+        .map(|q| q.distance(centre))
+        .fold(0.0, f64::max);
+    let mut near: Vec<DVec3> = surface
+        .bvh
+        .triangles_within(centre, reach)
+        .into_iter()
+        .filter_map(|t| surface.bvh.triangle(t))
+        .flatten()
+        .collect();
+    near.sort_unstable_by(|a, b| {
+        a.x.total_cmp(&b.x)
+            .then(a.y.total_cmp(&b.y))
+            .then(a.z.total_cmp(&b.z))
+    });
+    near.dedup();
+    let covered: Vec<DVec3> = near
+        .into_iter()
+        .filter(|&x| distance_to_faces(poly, around, x) <= thr)
+        .collect();
+    poly.pos[v as usize] = p;
+    let sound = around.iter().zip(&old_n).all(|(&g, o)| {
+        let m = newell(&poly.pos, poly.faces.face(g as usize));
+        m.dot(*o) > 0.1 * m.length() * o.length()
+            && faces_input(poly, g as usize, m, surface)
+            && !face_folded(poly, surface.bvh, g as usize)
+    });
+    let limit = thr.max(0.5 * miss);
+    let keeps_cover = sound
+        && covered.iter().all(|&x| {
+            distance_to_faces(poly, around, x) <= limit
+                || out.triangles_within(x, thr).into_iter().any(|t| {
+                    out.face_of(t)
+                        .is_some_and(|g| !around.contains(&(g as u32)))
+                })
+        });
+    if !keeps_cover {
+        poly.pos[v as usize] = old_p;
+    }
+    keeps_cover
+}
