@@ -1248,7 +1248,7 @@ fn quad_remesh_once(
             bad = untangle(&mut poly, &surface);
         }
         // Tips and rims thinner than a quad that the faces cut off get a vertex.
-        let snapped = snap::snap_missed(&mut poly, &inp.pos, &on_feature, &surface);
+        let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
         times.relax += t4.elapsed().as_secs_f64();
         (poly, bad, snapped)
     };

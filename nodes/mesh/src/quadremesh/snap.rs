@@ -36,12 +36,13 @@ impl Threshold {
 /// rest of a long tip, which the next round's distances see.
 const ROUNDS: usize = 6;
 
-/// Moves output vertices onto the input points (`input`; `on_feature` marks those on creases
-/// and boundaries) that the output misses, the farthest first, one vertex per neighbourhood a
+/// Moves output vertices onto the input points (`input`, triangles `input_tris` in the order of
+/// `surface`'s hierarchy; `on_feature` marks points on creases and boundaries) that the output misses, the farthest first, one vertex per neighbourhood a
 /// round. Returns the vertices moved.
 pub(super) fn snap_missed(
     poly: &mut Poly,
     input: &[DVec3],
+    input_tris: &[[u32; 3]],
     on_feature: &[bool],
     surface: &Surface<'_>,
 ) -> usize {
@@ -63,33 +64,32 @@ pub(super) fn snap_missed(
     let mut total = 0;
     // Vertices already snapped stay: moving them again would trade one missed point for another.
     let mut snapped = vec![false; n];
+    // The input points to look at: all at first; then those missed before and those near a
+    // moved vertex, the only ones whose distance a round can change.
+    let mut check: Vec<u32> = (0..input.len() as u32).collect();
     for round in 0..ROUNDS {
         let bvh = TriangleBvh::new(&Mesh {
             positions: poly.pos.clone(),
             faces: poly.faces.clone(),
             ..Default::default()
         });
-        let mut moved = 0;
+        let mut moved: Vec<u32> = Vec::new();
         if round == 0 {
-            moved += pull_strays(poly, &faces_of, surface, &bvh, threshold);
+            moved = pull_strays(poly, &faces_of, surface, &bvh, threshold);
         }
         // A point this close to the output is not missed unless its face is under half the
         // mean size, and the bounded query is cheap.
         let radius = 0.5 * MISS_RATIO * mean_side;
-        let mut missed: Vec<(f64, u32, u32)> = input
+        let mut missed: Vec<(f64, u32, u32)> = check
             .par_iter()
-            .enumerate()
-            .filter_map(|(i, &p)| {
+            .filter_map(|&i| {
+                let p = input[i as usize];
                 if bvh.closest_within(p, radius).is_some() {
                     return None;
                 }
                 let hit = bvh.closest(p)?;
                 let d = hit.point.distance(p);
-                (d > threshold.of(face_side(poly, hit.face))).then_some((
-                    d,
-                    i as u32,
-                    hit.face as u32,
-                ))
+                (d > threshold.of(face_side(poly, hit.face))).then_some((d, i, hit.face as u32))
             })
             .collect();
         missed.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -134,7 +134,7 @@ pub(super) fn snap_missed(
                 };
                 if try_move(poly, around, v, q, surface, &bvh, threshold, miss) {
                     snapped[v as usize] = t == 1.0;
-                    moved += 1;
+                    moved.push(v);
                     // Its neighbours wait for the next round's distances.
                     for &g in around {
                         for &w in poly.faces.face(g as usize) {
@@ -145,10 +145,24 @@ pub(super) fn snap_missed(
                 }
             }
         }
-        total += moved;
-        if moved == 0 {
+        total += moved.len();
+        if moved.is_empty() {
             break;
         }
+        check = missed.iter().map(|m| m.1).collect();
+        for &v in &moved {
+            let p = poly.pos[v as usize];
+            let reach = faces_of[v as usize]
+                .iter()
+                .flat_map(|&g| poly.faces.face(g as usize))
+                .map(|&w| poly.pos[w as usize].distance(p))
+                .fold(0.0, f64::max);
+            for t in surface.bvh.triangles_within(p, reach) {
+                check.extend_from_slice(&input_tris[t]);
+            }
+        }
+        check.sort_unstable();
+        check.dedup();
     }
     total
 }
@@ -162,7 +176,7 @@ fn pull_strays(
     surface: &Surface<'_>,
     bvh: &TriangleBvh,
     threshold: Threshold,
-) -> usize {
+) -> Vec<u32> {
     let strays: Vec<(u32, DVec3, f64)> = (0..poly.pos.len())
         .into_par_iter()
         .filter_map(|v| {
@@ -180,7 +194,7 @@ fn pull_strays(
             (d > threshold.of(side)).then_some((v as u32, hit.point, d))
         })
         .collect();
-    let mut moved = 0;
+    let mut moved = Vec::new();
     for (v, q, miss) in strays {
         let around = &faces_of[v as usize];
         let half = surface.project_facing(
@@ -190,7 +204,7 @@ fn pull_strays(
         if try_move(poly, around, v, q, surface, bvh, threshold, miss)
             || half.is_some_and(|h| try_move(poly, around, v, h, surface, bvh, threshold, miss))
         {
-            moved += 1;
+            moved.push(v);
         }
     }
     moved
