@@ -23,6 +23,15 @@ fn rebuild(m: &Mesh, faces: &[Vec<u32>]) -> Mesh {
     }
 }
 
+/// Options that keep every component, however small.
+fn keep_small_parts() -> RepairOptions {
+    RepairOptions {
+        min_component_faces: 0,
+        min_component_area: 0.0,
+        ..Default::default()
+    }
+}
+
 fn assert_clean(out: &Mesh) {
     let s = mesh_stats(out).unwrap();
     assert_eq!(s.non_manifold_edges, 0);
@@ -75,11 +84,7 @@ fn welds_splits_fins_and_fills() {
         faces: Faces::from_triangles(&[[0, 1, 2], [3, 5, 4], [1, 2, 6], [0, 0, 1]]),
         ..Default::default()
     };
-    let opts = RepairOptions {
-        min_component_faces: 0,
-        min_component_area: 0.0,
-        ..Default::default()
-    };
+    let opts = keep_small_parts();
     let (out, rep) = repair(&m, &opts).unwrap();
     assert_eq!(rep.welded_vertices, 2);
     assert_eq!(rep.degenerate_faces, 1);
@@ -177,11 +182,7 @@ fn small_faces_are_not_degenerate() {
         let g: Vec<u32> = f.iter().map(|&v| v + base).collect();
         m.faces.push(&g);
     }
-    let opts = RepairOptions {
-        min_component_faces: 0,
-        min_component_area: 0.0,
-        ..Default::default()
-    };
+    let opts = keep_small_parts();
     let (out, rep) = repair(&m, &opts).unwrap();
     assert_eq!(rep.degenerate_faces, 0);
     assert_eq!(out.face_count(), m.face_count());
@@ -245,10 +246,8 @@ fn faces_touching_at_a_copied_corner_do_not_cross() {
     ];
     let opts = RepairOptions {
         weld_tolerance: 0.0,
-        min_component_faces: 0,
-        min_component_area: 0.0,
         max_hole_edges: 0,
-        ..Default::default()
+        ..keep_small_parts()
     };
     let touching = Mesh {
         positions: p.clone(),
@@ -291,10 +290,8 @@ fn a_layer_folded_onto_a_non_manifold_edge_is_removed() {
         ..Default::default()
     };
     let opts = RepairOptions {
-        min_component_faces: 0,
-        min_component_area: 0.0,
         max_hole_edges: 0,
-        ..Default::default()
+        ..keep_small_parts()
     };
     let (out, rep) = repair(&m, &opts).unwrap();
     assert_eq!(rep.non_manifold_edges, 1, "{rep:?}");

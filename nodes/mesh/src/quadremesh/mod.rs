@@ -462,6 +462,19 @@ struct Poly {
     feat: HashSet<(u32, u32)>,
 }
 
+impl Poly {
+    /// The faces around each vertex, in face order.
+    fn faces_of(&self) -> Vec<Vec<u32>> {
+        let mut around: Vec<Vec<u32>> = vec![Vec::new(); self.pos.len()];
+        for (fi, f) in self.faces.iter().enumerate() {
+            for &v in f {
+                around[v as usize].push(fi as u32);
+            }
+        }
+        around
+    }
+}
+
 /// One Catmull–Clark-style split: every face becomes quads around its centroid.
 fn split_all(pos: &[DVec3], polys: &[Vec<u32>], class: &[u8], feat: &HashSet<(u32, u32)>) -> Poly {
     let mut out_pos = pos.to_vec();
@@ -710,12 +723,7 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
         l.sort_unstable();
         l.dedup();
     }
-    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (fi, f) in poly.faces.iter().enumerate() {
-        for &v in f {
-            faces_of[v as usize].push(fi as u32);
-        }
-    }
+    let faces_of = poly.faces_of();
     let mut bad = folded_faces(poly, surface.bvh);
     for round in 0..10 {
         if bad.is_empty() {
@@ -783,12 +791,7 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
 /// corner has three edges (it would be left with two). Returns the quads removed.
 fn collapse_folds(poly: &mut Poly, surface: &Surface<'_>, bad: &[usize]) -> usize {
     let mut faces: Vec<Vec<u32>> = poly.faces.iter().map(<[u32]>::to_vec).collect();
-    let mut around: Vec<Vec<u32>> = vec![Vec::new(); poly.pos.len()];
-    for (fi, f) in faces.iter().enumerate() {
-        for &v in f {
-            around[v as usize].push(fi as u32);
-        }
-    }
+    let around = poly.faces_of();
     let mut touched = vec![false; poly.pos.len()];
     let mut removed = 0;
     for &fi in bad {

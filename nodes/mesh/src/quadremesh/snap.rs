@@ -47,12 +47,7 @@ pub(super) fn snap_missed(
     surface: &Surface<'_>,
 ) -> usize {
     let n = poly.pos.len();
-    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (fi, f) in poly.faces.iter().enumerate() {
-        for &v in f {
-            faces_of[v as usize].push(fi as u32);
-        }
-    }
+    let faces_of = poly.faces_of();
     let mean_side = (0..poly.faces.len())
         .map(|fi| face_side(poly, fi))
         .sum::<f64>()
@@ -119,21 +114,19 @@ pub(super) fn snap_missed(
             // surface), which the next round can take further.
             let tries = candidates
                 .iter()
-                .map(|&v| (v, 1.0))
-                .chain(candidates.iter().map(|&v| (v, 0.5)));
-            for (v, t) in tries {
+                .map(|&v| (v, true))
+                .chain(candidates.iter().map(|&v| (v, false)));
+            for (v, full) in tries {
                 let around = &faces_of[v as usize];
-                let q = if t < 1.0 {
-                    let half = poly.pos[v as usize].lerp(p, t);
-                    match surface.project_facing(half, vertex_normal(poly, around)) {
-                        Some(q) => q,
-                        None => continue,
-                    }
+                let Some(q) = (if full {
+                    Some(p)
                 } else {
-                    p
+                    halfway(poly, around, v, p, surface)
+                }) else {
+                    continue;
                 };
                 if try_move(poly, around, v, q, surface, &bvh, threshold, miss) {
-                    snapped[v as usize] = t == 1.0;
+                    snapped[v as usize] = full;
                     moved.push(v);
                     // Its neighbours wait for the next round's distances.
                     for &g in around {
@@ -197,12 +190,9 @@ fn pull_strays(
     let mut moved = Vec::new();
     for (v, q, miss) in strays {
         let around = &faces_of[v as usize];
-        let half = surface.project_facing(
-            poly.pos[v as usize].lerp(q, 0.5),
-            vertex_normal(poly, around),
-        );
         if try_move(poly, around, v, q, surface, bvh, threshold, miss)
-            || half.is_some_and(|h| try_move(poly, around, v, h, surface, bvh, threshold, miss))
+            || halfway(poly, around, v, q, surface)
+                .is_some_and(|h| try_move(poly, around, v, h, surface, bvh, threshold, miss))
         {
             moved.push(v);
         }
@@ -210,12 +200,14 @@ fn pull_strays(
     moved
 }
 
-/// Sum of the normals of faces `around` a vertex.
-fn vertex_normal(poly: &Poly, around: &[u32]) -> DVec3 {
-    around
+/// The point halfway from vertex `v` (faces `around`) to `p`, on the sheet of the input that
+/// faces like `v`'s faces; `None` where the closest sheet faces away.
+fn halfway(poly: &Poly, around: &[u32], v: u32, p: DVec3, surface: &Surface<'_>) -> Option<DVec3> {
+    let normal: DVec3 = around
         .iter()
         .map(|&g| newell(&poly.pos, poly.faces.face(g as usize)))
-        .sum()
+        .sum();
+    surface.project_facing(poly.pos[v as usize].lerp(p, 0.5), normal)
 }
 
 /// Mean side of face `fi`.
