@@ -12,7 +12,7 @@ use super::heap::{RadixHeap, RadixKey};
 use super::{
     BoundaryMode, DecimateMode, DecimateOptions, DecimateReport, target_faces, within_target,
 };
-use crate::topology::{edge_faces, tri_normal, tri_quality};
+use crate::topology::{tri_normal, tri_quality};
 use glam::{DMat3, DVec3};
 use montedoro_geom::{Faces, Mesh};
 use rayon::prelude::*;
@@ -511,23 +511,22 @@ impl State {
     }
 
     fn all_entries(&self) -> Vec<Entry> {
-        let mut edges: Vec<(u32, u32)> = Vec::new();
-        for (f, t) in self.tris.iter().enumerate() {
-            if self.face_alive[f] {
-                for k in 0..3 {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    if a != b {
-                        edges.push((a.min(b), a.max(b)));
-                    }
-                }
+        let edges = sorted_edges(
+            &self.vstart,
+            &self.vcount,
+            &self.refs,
+            &self.tris,
+            &self.face_alive,
+        );
+        let mut out = Vec::with_capacity(edges.len() / 2 + 1);
+        let mut last = (u32::MAX, u32::MAX);
+        for &(a, b, _) in &edges {
+            if (a, b) != last {
+                last = (a, b);
+                out.extend(self.entry(a, b));
             }
         }
-        edges.par_sort_unstable();
-        edges.dedup();
-        edges
-            .par_iter()
-            .filter_map(|&(a, b)| self.entry(a, b))
-            .collect()
+        out
     }
 }
 
@@ -824,6 +823,55 @@ fn vertex_faces(n: usize, tris: &[[u32; 3]], alive: &[bool]) -> (Vec<u32>, Vec<u
     (start, count, refs)
 }
 
+/// Vertices per parallel task of [`sorted_edges`].
+const EDGE_CHUNK: usize = 4096;
+
+/// Undirected edges `(lo, hi, face)` of the alive faces, sorted, built from the vertex → face
+/// runs: each vertex lists the edges it is the smaller end of, sorted locally, and the vertices
+/// come in order, so no sort of the whole table is needed (on a 1.5 M-triangle mesh the global
+/// sort of 4.5 M half-edges was a tenth of the decimation). A face appears in a run once per
+/// corner at that vertex, those copies adjacent ([`vertex_faces`] lists runs in face order and a
+/// collapse never puts one face in both runs it merges), so adjacent repeats are skipped; a face
+/// with a repeated corner still gives each of its edges, as [`crate::topology::edge_faces`] does.
+fn sorted_edges(
+    vstart: &[u32],
+    vcount: &[u32],
+    refs: &[u32],
+    tris: &[[u32; 3]],
+    alive: &[bool],
+) -> Vec<(u32, u32, u32)> {
+    let n = vstart.len();
+    let parts: Vec<Vec<(u32, u32, u32)>> = (0..n.div_ceil(EDGE_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            let mut local: Vec<(u32, u32)> = Vec::new();
+            for a in c * EDGE_CHUNK..n.min((c + 1) * EDGE_CHUNK) {
+                local.clear();
+                let s = vstart[a] as usize;
+                let mut prev = u32::MAX;
+                for &f in &refs[s..s + vcount[a] as usize] {
+                    if f == prev || !alive[f as usize] {
+                        continue;
+                    }
+                    prev = f;
+                    let t = tris[f as usize];
+                    for k in 0..3 {
+                        let (x, y) = (t[k], t[(k + 1) % 3]);
+                        if x != y && x.min(y) as usize == a {
+                            local.push((x.max(y), f));
+                        }
+                    }
+                }
+                local.sort_unstable();
+                out.extend(local.iter().map(|&(b, f)| (a as u32, b, f)));
+            }
+            out
+        })
+        .collect();
+    parts.concat()
+}
+
 /// Single fan test: the faces of `v` are connected through edges at `v`.
 fn single_fan(
     v: u32,
@@ -939,7 +987,7 @@ fn decimate_in_blocks(
         }
     }
     // Edges: boundary and feature constraints, non-manifold and inconsistent edges freeze.
-    let edges = edge_faces(&mesh.faces);
+    let edges = sorted_edges(&vstart, &vcount, &refs, &tris, &vec![true; nf]);
     let boundary_w = match opts.boundary {
         BoundaryMode::Weighted(w) => w.max(0.0),
         BoundaryMode::Locked => 0.0,
@@ -1225,5 +1273,38 @@ mod tests {
         };
         assert_eq!(serial.positions, four.positions);
         assert_eq!(serial.faces, four.faces);
+    }
+
+    /// The per-vertex edge table is the sorted half-edge table, repeated corners and
+    /// non-manifold edges included, and leaves out dead faces.
+    #[test]
+    fn sorted_edges_match_the_sorted_edge_table() {
+        let mut tris: Vec<[u32; 3]> = Vec::new();
+        let mut x = 12345u64;
+        let mut next = |n: u64| {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((x >> 33) % n) as u32
+        };
+        for _ in 0..3000 {
+            tris.push([next(400), next(400), next(400)]);
+        }
+        tris.push([7, 7, 9]);
+        tris.push([9, 7, 9]);
+        let mut faces = Faces::with_capacity(tris.len(), 3);
+        for t in &tris {
+            faces.push(t);
+        }
+        let all = vec![true; tris.len()];
+        let (vs, vc, refs) = vertex_faces(400, &tris, &all);
+        assert_eq!(
+            sorted_edges(&vs, &vc, &refs, &tris, &all),
+            crate::topology::edge_faces(&faces)
+        );
+        let alive: Vec<bool> = (0..tris.len()).map(|f| f % 3 != 0).collect();
+        let want: Vec<(u32, u32, u32)> = crate::topology::edge_faces(&faces)
+            .into_iter()
+            .filter(|e| alive[e.2 as usize])
+            .collect();
+        assert_eq!(sorted_edges(&vs, &vc, &refs, &tris, &alive), want);
     }
 }
