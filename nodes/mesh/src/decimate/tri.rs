@@ -1282,7 +1282,9 @@ mod tests {
         let mut tris: Vec<[u32; 3]> = Vec::new();
         let mut x = 12345u64;
         let mut next = |n: u64| {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((x >> 33) % n) as u32
         };
         for _ in 0..3000 {

@@ -6,9 +6,13 @@
 //! - **diagonal collapse**: a quad whose opposite corners are both under-connected (a 3–x–3–x
 //!   quad, typical of the pairing's 3–5 clusters) is removed by merging those two corners
 //!   along its short diagonal, when that lowers the valence energy;
-//! - two adjacent left-over triangles that form a convex quad are merged.
+//! - two adjacent left-over triangles that form a convex quad are merged;
+//! - **look-ahead**: when a pass finds nothing, an edge rotation that leaves the energy as it is
+//!   is tried and kept only together with a lowering collapse or rotation it opens next to it.
+//!   A 3–5 pair travels by such rotations, and two pairs that meet cancel.
 //!
-//! Every operation is taken only when it strictly lowers `Σ (valence − ideal)²` and leaves every
+//! Every operation (a look-ahead pair as a whole) is taken only when it strictly lowers
+//! `Σ (valence − ideal)²` and leaves every
 //! touched face convex with its normal kept, so the passes terminate. Feature and boundary
 //! vertices never merge and feature edges never rotate, so creases and boundaries stay; the
 //! winding of every new face follows the old. Collapsed faces are left empty and their removed
@@ -84,6 +88,13 @@ fn fan_is_simple<'f>(pos: &[DVec3], v: u32, fan: impl Iterator<Item = &'f [u32]>
 fn rotated(f: &[u32], start: u32) -> Vec<u32> {
     let k = f.iter().position(|&x| x == start).unwrap_or(0);
     (0..f.len()).map(|i| f[(k + i) % f.len()]).collect()
+}
+
+/// How to take back a rotation: the two faces as they were, and the edge's ends before and
+/// after (`u32::MAX` for a merge of two triangles).
+struct Undo {
+    faces: [(u32, Vec<u32>); 2],
+    ends: [u32; 4],
 }
 
 struct Optimizer<'a> {
@@ -187,14 +198,20 @@ impl<'a> Optimizer<'a> {
 
     /// Rotates (or, for two triangles, dissolves) the edge `a`–`b` when that lowers the energy.
     fn rotate(&mut self, a: u32, b: u32) -> bool {
+        self.rotate_to(a, b, None).is_some()
+    }
+
+    /// [`Optimizer::rotate`], or with `neutral = Some(i)` the rotation of a quad pair onto
+    /// hexagon diagonal `i` (1 or 2) when it leaves the energy as it is. Returns how to undo it.
+    fn rotate_to(&mut self, a: u32, b: u32, neutral: Option<usize>) -> Option<Undo> {
         if self.feat.contains(&key(a, b)) {
-            return false;
+            return None;
         }
         let (Some(&f1), Some(&f2)) = (self.half.get(&(a, b)), self.half.get(&(b, a))) else {
-            return false;
+            return None;
         };
         if f1 == f2 {
-            return false;
+            return None;
         }
         let (l1, l2) = (self.faces[f1 as usize].len(), self.faces[f2 as usize].len());
         // Polygon around both faces: b … a (from f1) then a … b (from f2), endpoints once.
@@ -206,7 +223,7 @@ impl<'a> Optimizer<'a> {
         sorted.sort_unstable();
         sorted.dedup();
         if sorted.len() != poly.len() {
-            return false;
+            return None;
         }
         let (n1, n2) = (
             newell(self.pos, &self.faces[f1 as usize]),
@@ -215,7 +232,7 @@ impl<'a> Optimizer<'a> {
         // Only where the two faces are nearly flat together: across a sharp bend (a thin rod
         // ringed by a few quads) the new diagonal cuts through the part.
         if n1.normalize_or_zero().dot(n2.normalize_or_zero()) < FLAT_FAN {
-            return false;
+            return None;
         }
         let reference = n1 + n2;
         let new_faces: Option<(Vec<u32>, Vec<u32>, u32, u32)> = match (l1, l2) {
@@ -226,7 +243,12 @@ impl<'a> Optimizer<'a> {
                     .map(|&v| self.energy(v, self.valence[v as usize]))
                     .sum();
                 let mut best: Option<(i64, usize)> = None;
-                for i in [1usize, 2] {
+                let options: &[usize] = match neutral {
+                    Some(1) => &[1],
+                    Some(_) => &[2],
+                    None => &[1, 2],
+                };
+                for &i in options {
                     let (u, w) = (poly[i], poly[i + 3]);
                     if self.half.contains_key(&(u, w)) || self.half.contains_key(&(w, u)) {
                         continue;
@@ -249,7 +271,12 @@ impl<'a> Optimizer<'a> {
                         .iter()
                         .map(|&v| self.energy(v, self.valence[v as usize] + dv(v)))
                         .sum();
-                    if s < base && best.is_none_or(|(bs, _)| s < bs) {
+                    let take = if neutral.is_some() {
+                        s == base
+                    } else {
+                        s < base
+                    };
+                    if take && best.is_none_or(|(bs, _)| s < bs) {
                         best = Some((s, i));
                     }
                 }
@@ -260,15 +287,20 @@ impl<'a> Optimizer<'a> {
                         .then(|| (q1, q2, poly[i], poly[i + 3]))
                 })
             }
-            (3, 3) => {
+            (3, 3) if neutral.is_none() => {
                 // Merge two triangles into one quad when it is convex.
                 let q = poly.clone();
                 convex_like(self.pos, &q, reference).then(|| (q, Vec::new(), u32::MAX, u32::MAX))
             }
             _ => None,
         };
-        let Some((q1, q2, u, w)) = new_faces else {
-            return false;
+        let (q1, q2, u, w) = new_faces?;
+        let undo = Undo {
+            faces: [
+                (f1, self.faces[f1 as usize].clone()),
+                (f2, self.faces[f2 as usize].clone()),
+            ],
+            ends: [a, b, u, w],
         };
         self.unlink(f1);
         self.unlink(f2);
@@ -280,7 +312,52 @@ impl<'a> Optimizer<'a> {
         }
         self.link(f1, q1);
         self.link(f2, q2);
-        true
+        Some(undo)
+    }
+
+    /// Takes back a rotation.
+    fn undo(&mut self, undo: Undo) {
+        let [a, b, u, w] = undo.ends;
+        for (fi, _) in &undo.faces {
+            self.unlink(*fi);
+        }
+        self.valence[a as usize] += 1;
+        self.valence[b as usize] += 1;
+        if u != u32::MAX {
+            self.valence[u as usize] -= 1;
+            self.valence[w as usize] -= 1;
+        }
+        for (fi, f) in undo.faces {
+            self.link(fi, f);
+        }
+    }
+
+    /// A rotation that leaves the energy as it is, kept only when it opens a strictly lowering
+    /// collapse or rotation next to it: a 3–5 pair travels by such rotations, and two pairs
+    /// that meet cancel, which no single lowering operation finds.
+    fn rotate_ahead(&mut self, a: u32, b: u32) -> bool {
+        for option in [1, 2] {
+            let Some(undo) = self.rotate_to(a, b, Some(option)) else {
+                continue;
+            };
+            let ring: Vec<u32> = undo.ends.to_vec();
+            let faces: Vec<u32> = ring
+                .iter()
+                .flat_map(|&v| self.around[v as usize].clone())
+                .collect();
+            if faces.into_iter().any(|g| self.collapse(g)) {
+                return true;
+            }
+            for &v in &ring {
+                for n in self.edge_neighbours(v) {
+                    if self.rotate(v, n) {
+                        return true;
+                    }
+                }
+            }
+            self.undo(undo);
+        }
+        false
     }
 
     /// Removes quad `fi` by merging two opposite corners when that lowers the energy.
@@ -442,9 +519,16 @@ pub(crate) fn improve_valence(
                 }
             }
         }
-        for (a, b) in edges {
+        for &(a, b) in &edges {
             if opt.rotate(a, b) {
                 pass_changes += 1;
+            }
+        }
+        if pass_changes == 0 {
+            for &(a, b) in &edges {
+                if opt.rotate_ahead(a, b) {
+                    pass_changes += 1;
+                }
             }
         }
         changes += pass_changes;
@@ -462,20 +546,26 @@ mod tests {
     /// A 4 x 4 grid of unit quads whose centre vertex is split along x into two corners joined
     /// by a thin rhombus: two valence-3 and two valence-5 vertices around one quad.
     fn split_grid() -> (Vec<DVec3>, Vec<Vec<u32>>) {
-        let id = |i: u32, j: u32| i * 5 + j;
-        let mut pos: Vec<DVec3> = (0..5)
-            .flat_map(|i| (0..5).map(move |j| DVec3::new(i as f64, j as f64, 0.0)))
+        split_grid_of(4)
+    }
+
+    /// [`split_grid`] on an `n` x `n` grid (`n` even); the new corner is the last vertex.
+    fn split_grid_of(n: u32) -> (Vec<DVec3>, Vec<Vec<u32>>) {
+        let id = |i: u32, j: u32| i * (n + 1) + j;
+        let mut pos: Vec<DVec3> = (0..=n)
+            .flat_map(|i| (0..=n).map(move |j| DVec3::new(i as f64, j as f64, 0.0)))
             .collect();
-        let v = id(2, 2);
+        let h = n / 2;
+        let v = id(h, h);
         let c = pos.len() as u32;
-        pos.push(DVec3::new(2.3, 2.0, 0.0));
-        pos[v as usize] = DVec3::new(1.7, 2.0, 0.0);
+        pos.push(DVec3::new(h as f64 + 0.3, h as f64, 0.0));
+        pos[v as usize] = DVec3::new(h as f64 - 0.3, h as f64, 0.0);
         let mut faces = Vec::new();
-        for i in 0..4 {
-            for j in 0..4 {
+        for i in 0..n {
+            for j in 0..n {
                 let mut f = vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
                 // Quads east of the centre take the new corner.
-                if i == 2 {
+                if i == h {
                     for x in f.iter_mut().filter(|x| **x == v) {
                         *x = c;
                     }
@@ -483,7 +573,7 @@ mod tests {
                 faces.push(f);
             }
         }
-        faces.push(vec![id(2, 3), v, id(2, 1), c]);
+        faces.push(vec![id(h, h + 1), v, id(h, h - 1), c]);
         (pos, faces)
     }
 
@@ -522,5 +612,69 @@ mod tests {
         let before = faces.clone();
         improve_valence(&mut pos, &mut faces, &HashSet::new(), &class, 4);
         assert_eq!(faces.iter().filter(|f| !f.is_empty()).count(), before.len());
+    }
+
+    /// Interior vertices of valence other than 4.
+    fn singular(pos: &mut [DVec3], faces: &mut [Vec<u32>], class: &[u8]) -> usize {
+        let no_features = HashSet::new();
+        let opt = Optimizer::new(pos, faces, &no_features, class);
+        (0..opt.valence.len())
+            .filter(|&v| !opt.boundary[v] && opt.valence[v] != 0 && opt.valence[v] != 4)
+            .count()
+    }
+
+    /// Whether one strictly lowering collapse or rotation exists.
+    fn strict_move_exists(pos: &[DVec3], faces: &[Vec<u32>], class: &[u8]) -> bool {
+        let (mut pos, mut faces) = (pos.to_vec(), faces.to_vec());
+        let no_features = HashSet::new();
+        let mut opt = Optimizer::new(&mut pos, &mut faces, &no_features, class);
+        let edges: Vec<(u32, u32)> = opt.half.keys().copied().filter(|e| e.0 < e.1).collect();
+        (0..opt.faces.len() as u32).any(|f| opt.collapse(f))
+            || edges.into_iter().any(|(a, b)| opt.rotate(a, b))
+    }
+
+    /// The split rhombus's pairs pulled apart by an energy-neutral rotation: where no single
+    /// lowering operation is left, the look-ahead (rotate back, then collapse) still brings the
+    /// grid back to regular.
+    #[test]
+    fn a_separated_pair_is_cancelled_by_looking_ahead() {
+        let (mut pos0, faces0) = split_grid_of(8);
+        // The vertex north-west of the rhombus bent out, so that the quads of the rotation that
+        // takes a valence-3 corner away are convex.
+        pos0[3 * 9 + 5].x -= 0.25;
+        let class = vec![SMOOTH; pos0.len()];
+        let no_features = HashSet::new();
+        let mut found = 0;
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for f in &faces0 {
+            for i in 0..f.len() {
+                let (a, b) = (f[i], f[(i + 1) % f.len()]);
+                if a < b {
+                    edges.push((a, b));
+                }
+            }
+        }
+        for (a, b) in edges {
+            for option in [1, 2] {
+                let (mut pos, mut faces) = (pos0.clone(), faces0.clone());
+                let moved = {
+                    let mut opt = Optimizer::new(&mut pos, &mut faces, &no_features, &class);
+                    opt.rotate_to(a, b, Some(option)).is_some()
+                };
+                if !moved || strict_move_exists(&pos, &faces, &class) {
+                    continue;
+                }
+                found += 1;
+                assert!(singular(&mut pos, &mut faces, &class) >= 4);
+                improve_valence(&mut pos, &mut faces, &no_features, &class, 4);
+                assert_eq!(singular(&mut pos, &mut faces, &class), 0, "edge {a}-{b}");
+                assert!(faces.iter().filter(|f| !f.is_empty()).all(|f| convex_like(
+                    &pos,
+                    f,
+                    DVec3::Z
+                )));
+            }
+        }
+        assert!(found > 0, "no neutral rotation separates the pair");
     }
 }
