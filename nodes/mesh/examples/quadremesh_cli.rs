@@ -66,7 +66,7 @@ fn main() -> ExitCode {
         return ExitCode::from(1);
     }
     println!(
-        "{{\"faces\":{},\"quad_share\":{:.6},\"valence4_share\":{:.6},\"singularities\":{},\"boundary_edges\":{},\"unpaired\":{},\"rounds\":{},\"folded\":{},\"fold_retries\":{},\"snapped\":{},\"seconds\":{:.3},\"prepare\":{:.3},\"remesh\":{:.3},\"field\":{:.3},\"extract\":{:.3},\"relax\":{:.3}}}",
+        "{{\"faces\":{},\"quad_share\":{:.6},\"valence4_share\":{:.6},\"singularities\":{},\"boundary_edges\":{},\"unpaired\":{},\"rounds\":{},\"folded\":{},\"fold_retries\":{},\"snapped\":{},\"self_intersecting\":{},\"seconds\":{:.3},\"prepare\":{:.3},\"remesh\":{:.3},\"field\":{:.3},\"extract\":{:.3},\"relax\":{:.3}}}",
         rep.faces,
         rep.quad_share,
         rep.valence4_share,
@@ -77,6 +77,7 @@ fn main() -> ExitCode {
         rep.folded_faces,
         rep.fold_retries,
         rep.snapped_vertices,
+        rep.self_intersecting_faces,
         secs,
         rep.times.prepare,
         rep.times.remesh,

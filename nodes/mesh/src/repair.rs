@@ -28,7 +28,7 @@
 //!    the patch is quads instead (rings inward closed by a ladder, faired the same way), with
 //!    one triangle where the loop is odd.
 
-use crate::topology::{canonicalize, tri_normal};
+use crate::topology::{canonicalize, intersecting_faces, tri_normal};
 use glam::DVec3;
 use montedoro_geom::mesh::MeshError;
 use montedoro_geom::spatial::{PointIndex, TriangleBvh};
@@ -209,7 +209,8 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
                 on_boundary[e[s].1 as usize] = true;
             }
         }
-        let mut bad = self_intersections(&pos, &faces, &mut rep);
+        let (mut bad, pairs) = intersecting_faces(&pos, &faces);
+        rep.self_intersections += pairs;
         let twisted = twisted_quads(&pos, &faces);
         rep.twisted_quads = twisted.len();
         bad.extend(twisted);
@@ -521,51 +522,6 @@ fn split_non_manifold(pos: &mut Vec<DVec3>, faces: &mut Vec<Vec<u32>>, rep: &mut
     }
 }
 
-/// Indices (sorted) of faces that cross a non-adjacent face.
-fn self_intersections(pos: &[DVec3], faces: &[Vec<u32>], rep: &mut RepairReport) -> Vec<usize> {
-    let mut tri_faces = Faces::new();
-    for f in faces {
-        tri_faces.push(f);
-    }
-    let m = Mesh {
-        positions: pos.to_vec(),
-        faces: tri_faces,
-        ..Default::default()
-    };
-    let bvh = TriangleBvh::new(&m);
-    let tris: Vec<([u32; 3], usize)> = m.faces.triangles().collect();
-    let mut bad = Vec::new();
-    for (ti, &(t, fi)) in tris.iter().enumerate() {
-        let p = t.map(|v| pos[v as usize]);
-        let c = (p[0] + p[1] + p[2]) / 3.0;
-        let r = p.iter().map(|q| (*q - c).length()).fold(0.0, f64::max);
-        for tj in bvh.triangles_within(c, r * 1.0000001) {
-            if tj <= ti {
-                continue;
-            }
-            let (u, fj) = tris[tj];
-            if fj == fi || u.iter().any(|v| t.contains(v)) {
-                continue;
-            }
-            let q = u.map(|v| pos[v as usize]);
-            // Faces that meet at a corner position are adjacent, whatever their vertex ids: the
-            // fans of a split non-manifold vertex, and the sheets of a cut non-manifold edge, touch
-            // there (on the holed bunny, counting them removed 298 sound faces).
-            if q.iter().any(|x| p.contains(x)) {
-                continue;
-            }
-            if tri_tri_intersect(p, q) {
-                rep.self_intersections += 1;
-                bad.push(fi);
-                bad.push(fj);
-            }
-        }
-    }
-    bad.sort_unstable();
-    bad.dedup();
-    bad
-}
-
 /// Quads (of four distinct corners) with a corner whose turn, the cross product of its two
 /// sides, opposes the quad's Newell normal. Non-planar quads of a curved surface turn the same
 /// way at every corner; a bow-tie turns the other way at two, a dart at one.
@@ -583,22 +539,6 @@ fn twisted_quads(pos: &[DVec3], faces: &[Vec<u32>]) -> Vec<usize> {
         })
         .map(|(i, _)| i)
         .collect()
-}
-
-/// Whether two triangles with no shared vertex cross (segment–triangle tests both ways).
-fn tri_tri_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
-    let seg_tri = |p: DVec3, q: DVec3, t: [DVec3; 3]| -> bool {
-        let n = tri_normal(t[0], t[1], t[2]);
-        let (dp, dq) = ((p - t[0]).dot(n), (q - t[0]).dot(n));
-        if dp == 0.0 && dq == 0.0 || dp * dq > 0.0 {
-            return false;
-        }
-        let x = p + (q - p) * (dp / (dp - dq));
-        let inside = |u: DVec3, v: DVec3| tri_normal(u, v, x).dot(n) >= 0.0;
-        inside(t[0], t[1]) && inside(t[1], t[2]) && inside(t[2], t[0])
-    };
-    (0..3).any(|k| seg_tri(a[k], a[(k + 1) % 3], b))
-        || (0..3).any(|k| seg_tri(b[k], b[(k + 1) % 3], a))
 }
 
 /// Breadth-first orientation per component, then outward for closed components.

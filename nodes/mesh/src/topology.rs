@@ -2,6 +2,7 @@
 //! tables, triangle geometry helpers and the fold-over count used by tests and reports.
 
 use glam::DVec3;
+use montedoro_geom::spatial::TriangleBvh;
 use montedoro_geom::{Faces, Mesh};
 use rayon::prelude::*;
 
@@ -172,4 +173,72 @@ pub fn count_boundary_edges(mesh: &Mesh) -> usize {
         s = t;
     }
     count
+}
+
+/// Faces (sorted indices) that cross a face they share no corner with, and the number of
+/// crossing triangle pairs (polygons fan triangulated). Faces that meet at a corner position are
+/// adjacent whatever their vertex ids.
+pub(crate) fn intersecting_faces(pos: &[DVec3], faces: &[Vec<u32>]) -> (Vec<usize>, usize) {
+    let mut tri_faces = Faces::new();
+    for f in faces {
+        tri_faces.push(f);
+    }
+    let m = Mesh {
+        positions: pos.to_vec(),
+        faces: tri_faces,
+        ..Default::default()
+    };
+    let bvh = TriangleBvh::new(&m);
+    let tris: Vec<([u32; 3], usize)> = m.faces.triangles().collect();
+    let hits: Vec<(usize, usize)> = tris
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(ti, &(t, fi))| {
+            let p = t.map(|v| pos[v as usize]);
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            let r = p.iter().map(|q| (*q - c).length()).fold(0.0, f64::max);
+            let tris = &tris;
+            bvh.triangles_within(c, r * 1.0000001)
+                .into_iter()
+                .filter_map(move |tj| {
+                    if tj <= ti {
+                        return None;
+                    }
+                    let (u, fj) = tris[tj];
+                    if fj == fi || u.iter().any(|v| t.contains(v)) {
+                        return None;
+                    }
+                    let q = u.map(|v| pos[v as usize]);
+                    // Faces that meet at a corner position are adjacent, whatever their vertex
+                    // ids: the fans of a split non-manifold vertex, and the sheets of a cut
+                    // non-manifold edge, touch there (on the holed bunny, counting them removed
+                    // 298 sound faces).
+                    if q.iter().any(|x| p.contains(x)) {
+                        return None;
+                    }
+                    tri_tri_intersect(p, q).then_some((fi, fj))
+                })
+        })
+        .collect();
+    let pairs = hits.len();
+    let mut bad: Vec<usize> = hits.into_iter().flat_map(|(a, b)| [a, b]).collect();
+    bad.sort_unstable();
+    bad.dedup();
+    (bad, pairs)
+}
+
+/// Whether two triangles with no shared vertex cross (segment–triangle tests both ways).
+fn tri_tri_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
+    let seg_tri = |p: DVec3, q: DVec3, t: [DVec3; 3]| -> bool {
+        let n = tri_normal(t[0], t[1], t[2]);
+        let (dp, dq) = ((p - t[0]).dot(n), (q - t[0]).dot(n));
+        if dp == 0.0 && dq == 0.0 || dp * dq > 0.0 {
+            return false;
+        }
+        let x = p + (q - p) * (dp / (dp - dq));
+        let inside = |u: DVec3, v: DVec3| tri_normal(u, v, x).dot(n) >= 0.0;
+        inside(t[0], t[1]) && inside(t[1], t[2]) && inside(t[2], t[0])
+    };
+    (0..3).any(|k| seg_tri(a[k], a[(k + 1) % 3], b))
+        || (0..3).any(|k| seg_tri(b[k], b[(k + 1) % 3], a))
 }

@@ -82,6 +82,7 @@ fn check_sound(input: &Mesh, out: &Mesh, target: usize, tol: f64) -> MeshStats {
 fn sphere_closed_pure_quad_on_target() {
     let m = uv_sphere(DVec3::ZERO, 1.0, 32, 16);
     let (out, rep) = quad_remesh(&m, &opts(1500)).expect("remesh");
+    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     let s = check_sound(&m, &out, 1500, FACE_COUNT_TOLERANCE);
     assert_eq!(s.quads, s.faces);
     assert_eq!(rep.quad_share, 1.0);
@@ -99,6 +100,7 @@ fn sphere_closed_pure_quad_on_target() {
 fn torus_keeps_genus_one() {
     let m = torus(DVec3::ZERO, 2.0, 0.7, 48, 20);
     let (out, rep) = quad_remesh(&m, &opts(2000)).expect("remesh");
+    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     let s = check_sound(&m, &out, 2000, FACE_COUNT_TOLERANCE);
     assert_eq!(s.genus, Some(1));
     assert_eq!(rep.quads, rep.faces);
@@ -113,6 +115,7 @@ fn a_thin_ring_stays_round_below_its_thickness() {
     let (major, minor) = (2.0, 0.06);
     let m = torus(DVec3::ZERO, major, minor, 400, 12);
     let (out, rep) = quad_remesh(&m, &opts(400)).expect("remesh");
+    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     let s = check_sound(&m, &out, 400, f64::INFINITY);
     assert_eq!(s.genus, Some(1));
     assert!(rep.faces >= 400);
@@ -495,6 +498,7 @@ fn fertility_genus_four() {
     }
     let m = montedoro_geom::io::read_mesh(&path).expect("read");
     let (out, rep) = quad_remesh(&m, &opts(8000)).expect("remesh");
+    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     let s = check_sound(&m, &out, 8000, FACE_COUNT_TOLERANCE);
     assert_eq!(s.genus, Some(4));
     assert_eq!(rep.quad_share, 1.0);
@@ -520,6 +524,7 @@ fn armadillo_two_splits_leave_no_fold() {
         ..Default::default()
     };
     let (out, rep) = quad_remesh(&m, &o).expect("remesh");
+    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     assert_eq!(rep.folded_faces, 0, "{rep:?}");
     assert_eq!(rep.quad_share, 1.0);
     check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);

@@ -35,7 +35,7 @@ pub fn node() -> Arc<dyn NodeType> {
                 serde_json::json!({
                     "faces": r.faces, "quads": r.quads, "triangles": r.triangles, "quad_share": r.quad_share,
                     "valence4_share": r.valence4_share, "singularities": r.singularities, "method": format!("{:?}", r.method), "subdivisions": r.subdivisions,
-                    "folded_faces": r.folded_faces, "fold_retries": r.fold_retries, "snapped_vertices": r.snapped_vertices,
+                    "folded_faces": r.folded_faces, "fold_retries": r.fold_retries, "snapped_vertices": r.snapped_vertices, "self_intersecting_faces": r.self_intersecting_faces,
                 }),
             );
             if r.folded_faces > 0 {

@@ -187,6 +187,10 @@ pub struct QuadRemeshReport {
     /// Output vertices moved onto input points that the faces cut off (tips and rims thinner
     /// than a quad), so the output comes as close to every input point as to every vertex.
     pub snapped_vertices: usize,
+    /// Output faces that cross a face they share no corner with (two sheets of a thin part, or
+    /// a fold reaching through the surface). Checked, not resolved: a shell or solid mesher
+    /// needs 0, and Repair removes such faces.
+    pub self_intersecting_faces: usize,
     /// Time per phase.
     pub times: PhaseTimes,
 }
@@ -1278,6 +1282,10 @@ fn quad_remesh_once(
         }
     }
 
+    let t5 = Instant::now();
+    let face_lists: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
+    let (crossing, _) = crate::topology::intersecting_faces(&poly.pos, &face_lists);
+    times.relax += t5.elapsed().as_secs_f64();
     let out = Mesh {
         origin: mesh.origin,
         positions: poly.pos,
@@ -1288,6 +1296,7 @@ fn quad_remesh_once(
     report.folded_faces = bad.len();
     report.fold_retries = fold_retries;
     report.snapped_vertices = snapped;
+    report.self_intersecting_faces = crossing.len();
     Ok((out, report))
 }
 
@@ -1459,6 +1468,7 @@ fn summarize(
         folded_faces: 0,
         fold_retries: 0,
         snapped_vertices: 0,
+        self_intersecting_faces: 0,
         times,
     }
 }
