@@ -209,7 +209,15 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
                 on_boundary[e[s].1 as usize] = true;
             }
         }
-        let (mut bad, pairs) = intersecting_faces(&pos, &faces);
+        let mut polys = Faces::new();
+        for f in &faces {
+            polys.push(f);
+        }
+        let (mut bad, pairs) = intersecting_faces(&Mesh {
+            positions: pos.clone(),
+            faces: polys,
+            ..Default::default()
+        });
         rep.self_intersections += pairs;
         let twisted = twisted_quads(&pos, &faces);
         rep.twisted_quads = twisted.len();

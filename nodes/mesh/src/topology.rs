@@ -1,4 +1,4 @@
-//! Shared mesh plumbing for decimation and repair: canonical vertex/face order, undirected edge
+//! Shared mesh plumbing for decimation, repair and quad remeshing: canonical vertex/face order, undirected edge
 //! tables, triangle geometry helpers and the fold-over count used by tests and reports.
 
 use glam::DVec3;
@@ -175,20 +175,12 @@ pub fn count_boundary_edges(mesh: &Mesh) -> usize {
     count
 }
 
-/// Faces (sorted indices) that cross a face they share no corner with, and the number of
+/// Faces (sorted indices) of `m` that cross a face they share no corner with, and the number of
 /// crossing triangle pairs (polygons fan triangulated). Faces that meet at a corner position are
 /// adjacent whatever their vertex ids.
-pub(crate) fn intersecting_faces(pos: &[DVec3], faces: &[Vec<u32>]) -> (Vec<usize>, usize) {
-    let mut tri_faces = Faces::new();
-    for f in faces {
-        tri_faces.push(f);
-    }
-    let m = Mesh {
-        positions: pos.to_vec(),
-        faces: tri_faces,
-        ..Default::default()
-    };
-    let bvh = TriangleBvh::new(&m);
+pub(crate) fn intersecting_faces(m: &Mesh) -> (Vec<usize>, usize) {
+    let pos = &m.positions;
+    let bvh = TriangleBvh::new(m);
     let tris: Vec<([u32; 3], usize)> = m.faces.triangles().collect();
     let hits: Vec<(usize, usize)> = tris
         .par_iter()

@@ -1282,16 +1282,15 @@ fn quad_remesh_once(
         }
     }
 
-    let t5 = Instant::now();
-    let face_lists: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
-    let (crossing, _) = crate::topology::intersecting_faces(&poly.pos, &face_lists);
-    times.relax += t5.elapsed().as_secs_f64();
     let out = Mesh {
         origin: mesh.origin,
         positions: poly.pos,
         faces: poly.faces,
         ..Default::default()
     };
+    let t5 = Instant::now();
+    let (crossing, _) = crate::topology::intersecting_faces(&out);
+    times.relax += t5.elapsed().as_secs_f64();
     let mut report = summarize(&out, feature_edges, &c, unpaired, rounds, opts, times);
     report.folded_faces = bad.len();
     report.fold_retries = fold_retries;

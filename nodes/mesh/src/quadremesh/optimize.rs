@@ -341,10 +341,15 @@ impl<'a> Optimizer<'a> {
                 continue;
             };
             let ring: Vec<u32> = undo.ends.to_vec();
-            let faces: Vec<u32> = ring
-                .iter()
-                .flat_map(|&v| self.around[v as usize].clone())
-                .collect();
+            // Each face once (a collapse that fails leaves everything as it was).
+            let mut faces: Vec<u32> = Vec::new();
+            for &v in &ring {
+                for &g in &self.around[v as usize] {
+                    if !faces.contains(&g) {
+                        faces.push(g);
+                    }
+                }
+            }
             if faces.into_iter().any(|g| self.collapse(g)) {
                 return true;
             }
