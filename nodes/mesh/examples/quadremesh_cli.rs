@@ -33,6 +33,10 @@ fn main() -> ExitCode {
                 opts.subdivisions = val.parse().unwrap_or(1);
                 i += 1;
             }
+            "--valence-passes" => {
+                opts.valence_passes = val.parse().unwrap_or(opts.valence_passes);
+                i += 1;
+            }
             "--dominant" => opts.pure_quad = false,
             _ => pos.push(PathBuf::from(a)),
         }

@@ -60,13 +60,19 @@ fn check_sound(input: &Mesh, out: &Mesh, target: usize, tol: f64) -> MeshStats {
         let r = p.iter().map(|q| q.distance(c)).fold(0.0, f64::max);
         // Only triangles facing the closest one's side: not the far side of a thin part.
         let n0 = bvh.triangle_normal(bvh.closest(c).expect("closest").triangle);
-        let mut sn = n0;
+        // (The closest triangle's unit normal is only the fallback: added to the area-weighted
+        // sum it outweighed it, and one sliver standing on edge under a sound quad of the
+        // armadillo counted as a flip.)
+        let mut sn = DVec3::ZERO;
         for t in bvh.triangles_within(c, r) {
             let [a, b, d] = bvh.triangle(t).expect("triangle");
             let nt = (b - a).cross(d - a);
             if nt.dot(n0) > 0.0 {
                 sn += nt;
             }
+        }
+        if sn == DVec3::ZERO {
+            sn = n0;
         }
         if n.dot(sn) <= 0.0 {
             flipped += 1;

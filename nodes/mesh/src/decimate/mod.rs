@@ -22,7 +22,6 @@
 //! frozen (never moved or merged), so decimation never adds non-manifold elements; run
 //! [`crate::repair`] first to clean such input.
 
-mod heap;
 pub mod quad;
 pub mod tri;
 

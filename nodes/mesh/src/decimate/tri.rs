@@ -8,10 +8,10 @@
 //! rebuilds the array when it has grown too much. Faces removed by a collapse are only marked
 //! dead, and other vertices' runs skip them.
 
-use super::heap::{RadixHeap, RadixKey};
 use super::{
     BoundaryMode, DecimateMode, DecimateOptions, DecimateReport, target_faces, within_target,
 };
+use crate::heap::{RadixHeap, RadixKey};
 use crate::topology::{tri_normal, tri_quality};
 use glam::{DMat3, DVec3};
 use montedoro_geom::{Faces, Mesh};

@@ -66,6 +66,14 @@ pub const FACE_COUNT_TOLERANCE: f64 = 0.01;
 /// vertices directly instead of only rescaling the size.
 const DIRECT_COUNT_RANGE: f64 = 0.05;
 
+/// A working mesh under this many vertices (a coarse two-split layout of a small target) barely
+/// answers a size change: the remesh leaves edges between 0.8 and 4/3 of the size alone, so its
+/// count sticks or jumps. There the count is set directly from further off the target.
+const TINY_WORK: usize = 500;
+
+/// [`DIRECT_COUNT_RANGE`] for a working mesh under [`TINY_WORK`] vertices.
+const TINY_DIRECT_RANGE: f64 = 0.5;
+
 /// Options of [`quad_remesh`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuadRemeshOptions {
@@ -912,16 +920,12 @@ fn fold_collapse_plan(
     (edges(c) > 3 && edges(e) > 3).then_some((a, b, c, e))
 }
 
-/// Orientation field on the alive part of the working mesh, indexed like its vertices.
+/// Orientation field on the alive part of the working mesh, indexed like its vertices. It is
+/// computed on the compacted mesh: after the first collapse most of the working arrays are dead
+/// input vertices, and sweeping them every iteration cost as much as the field itself.
 fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVec3>) {
-    let tris: Vec<[u32; 3]> = work
-        .tris
-        .iter()
-        .zip(&work.face_alive)
-        .filter(|(_, a)| **a)
-        .map(|(t, _)| *t)
-        .collect();
-    let adj = Adjacency::new(work.pos.len(), &tris);
+    let (c, map) = work.compact_map();
+    let adj = Adjacency::new(c.pos.len(), &c.tris);
     let alive: Vec<f64> = work
         .size
         .iter()
@@ -931,16 +935,24 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
         .collect();
     let h = alive.iter().sum::<f64>() / alive.len().max(1) as f64;
     let f = orientation_field(
-        &work.pos,
-        &tris,
-        &work.class,
-        &work.feat,
+        &c.pos,
+        &c.tris,
+        &c.class,
+        &c.feat,
         &adj,
         h,
         opts.smoothing_iterations.min(10),
         1.0,
     );
-    (f.dir, f.normal)
+    let mut dir = vec![DVec3::ZERO; work.pos.len()];
+    let mut normal = vec![DVec3::ZERO; work.pos.len()];
+    for (v, &m) in map.iter().enumerate() {
+        if m != u32::MAX {
+            dir[v] = f.dir[m as usize];
+            normal[v] = f.normal[m as usize];
+        }
+    }
+    (dir, normal)
 }
 
 /// Further layouts tried when one leaves a handful of folded faces (at most
@@ -1087,6 +1099,9 @@ fn quad_remesh_once(
     // Calibration: the log of the size scale applied so far, and the last (log scale, log off).
     let mut scale_log = 0.0f64;
     let mut last: Option<(f64, f64)> = None;
+    // The bracket: the largest log scale seen to give too many faces, the smallest seen to
+    // give too few.
+    let (mut too_many, mut too_few): (Option<f64>, Option<f64>) = (None, None);
     // Vertices to add (remove, when negative) to the working mesh in the next round.
     let mut adjust: i64 = 0;
     // Rounds on a small working mesh are cheap and its count scatters by a few faces a
@@ -1159,7 +1174,12 @@ fn quad_remesh_once(
         }
         // The count is about proportional to the working vertices; near the target they are
         // added or removed directly (the sizes follow below, so a later full round agrees).
-        adjust = if (off - 1.0).abs() < DIRECT_COUNT_RANGE {
+        let direct = if (work_vertices as usize) < TINY_WORK {
+            TINY_DIRECT_RANGE
+        } else {
+            DIRECT_COUNT_RANGE
+        };
+        adjust = if (off - 1.0).abs() < direct {
             (work_vertices * (1.0 / off - 1.0)).round() as i64
         } else {
             0
@@ -1176,8 +1196,26 @@ fn quad_remesh_once(
             _ => -2.0,
         };
         last = Some((scale_log, off.ln()));
-        let ratio = (-off.ln() / slope).exp().clamp(0.5, 2.0);
-        scale_log += ratio.ln();
+        if off > 1.0 {
+            too_many = Some(too_many.map_or(scale_log, |l: f64| l.max(scale_log)));
+        } else if off < 1.0 {
+            too_few = Some(too_few.map_or(scale_log, |h: f64| h.min(scale_log)));
+        }
+        let mut next = scale_log + (-off.ln() / slope).exp().clamp(0.5, 2.0).ln();
+        // A safeguarded secant: once scales on both sides are known, the step stays inside
+        // them, and bisects where it would land near an end or outside. A working mesh of a
+        // few dozen vertices (a coarse two-split layout) answers a size change by chance, and
+        // the bare secant swung between half and twice the target there.
+        if let (Some(l), Some(h)) = (too_many, too_few)
+            && l < h
+        {
+            let margin = 0.1 * (h - l);
+            if next <= l + margin || next >= h - margin {
+                next = 0.5 * (l + h);
+            }
+        }
+        let ratio = (next - scale_log).exp();
+        scale_log = next;
         for s in work.size.iter_mut() {
             *s *= ratio;
         }

@@ -7,6 +7,9 @@
 //!   quad, typical of the pairing's 3–5 clusters) is removed by merging those two corners
 //!   along its short diagonal, when that lowers the valence energy;
 //! - two adjacent left-over triangles that form a convex quad are merged;
+//! - **smoothing**: each pass starts by moving every smooth interior vertex halfway to the mean of
+//!   its neighbours in the plane of its faces, where every face around it stays convex; the
+//!   pairing leaves corners on straight lines, and a rotation whose quad would have one is refused;
 //! - **look-ahead**: when a pass finds nothing, an edge rotation that leaves the energy as it is
 //!   is tried and kept only together with a lowering collapse or rotation it opens next to it.
 //!   A 3–5 pair travels by such rotations, and two pairs that meet cancel.
@@ -365,6 +368,41 @@ impl<'a> Optimizer<'a> {
         false
     }
 
+    /// One pass of tangential smoothing: every smooth interior vertex moves halfway to the mean
+    /// of its edge neighbours, in the plane of its faces, when every face around it stays convex.
+    fn smooth(&mut self) {
+        for v in 0..self.pos.len() as u32 {
+            if self.class[v as usize] != SMOOTH
+                || self.boundary[v as usize]
+                || self.around[v as usize].is_empty()
+            {
+                continue;
+            }
+            let nb = self.edge_neighbours(v);
+            if nb.is_empty() {
+                continue;
+            }
+            let c = nb.iter().map(|&w| self.pos[w as usize]).sum::<DVec3>() / nb.len() as f64;
+            let refs: Vec<DVec3> = self.around[v as usize]
+                .iter()
+                .map(|&g| newell(self.pos, &self.faces[g as usize]))
+                .collect();
+            let Some(n) = refs.iter().copied().sum::<DVec3>().try_normalize() else {
+                continue;
+            };
+            let old = self.pos[v as usize];
+            let d = c - old;
+            self.pos[v as usize] = old + 0.5 * (d - n * d.dot(n));
+            let ok = self.around[v as usize]
+                .iter()
+                .zip(&refs)
+                .all(|(&g, &r)| convex_like(self.pos, &self.faces[g as usize], r));
+            if !ok {
+                self.pos[v as usize] = old;
+            }
+        }
+    }
+
     /// Removes quad `fi` by merging two opposite corners when that lowers the energy.
     fn collapse(&mut self, fi: u32) -> bool {
         let f = self.faces[fi as usize].clone();
@@ -509,6 +547,7 @@ pub(crate) fn improve_valence(
     let mut changes = 0;
     for _ in 0..passes {
         let mut pass_changes = 0;
+        opt.smooth();
         for fi in 0..opt.faces.len() as u32 {
             if opt.collapse(fi) {
                 pass_changes += 1;
@@ -615,8 +654,33 @@ mod tests {
         pos[25] = DVec3::new(2.8, 2.0, 0.0);
         let class = vec![SMOOTH; pos.len()];
         let before = faces.clone();
-        improve_valence(&mut pos, &mut faces, &HashSet::new(), &class, 4);
-        assert_eq!(faces.iter().filter(|f| !f.is_empty()).count(), before.len());
+        // The collapse alone: the passes smooth first, which pulls the corners together.
+        let no_features = HashSet::new();
+        let mut opt = Optimizer::new(&mut pos, &mut faces, &no_features, &class);
+        assert!(!opt.collapse(16));
+        assert_eq!(faces, before);
+    }
+
+    #[test]
+    fn smoothing_keeps_every_face_convex_and_the_corners_in_place() {
+        // A wide-open split: smoothing evens it out without turning any face.
+        let (mut pos, mut faces) = split_grid();
+        pos[12] = DVec3::new(1.2, 2.0, 0.0);
+        pos[25] = DVec3::new(2.8, 2.0, 0.0);
+        let class = vec![SMOOTH; pos.len()];
+        let on_border = |v: &usize| matches!(v % 5, 0 | 4) || !(5..20).contains(v);
+        let border: Vec<DVec3> = (0..25).filter(on_border).map(|v| pos[v]).collect();
+        let no_features = HashSet::new();
+        let mut opt = Optimizer::new(&mut pos, &mut faces, &no_features, &class);
+        opt.smooth();
+        assert!(opt.faces.iter().all(|f| convex_like(opt.pos, f, DVec3::Z)));
+        let after: Vec<DVec3> = (0..25).filter(on_border).map(|v| opt.pos[v]).collect();
+        assert_eq!(border, after, "boundary vertices stay");
+        assert!(opt.pos[25].x - opt.pos[12].x < 1.6, "the rhombus narrows");
+        assert!(
+            opt.pos.iter().all(|p| p.z == 0.0),
+            "moves stay in the plane"
+        );
     }
 
     /// Interior vertices of valence other than 4.

@@ -9,6 +9,11 @@ use std::collections::{HashSet, VecDeque};
 use super::field::{OrientationField, compat};
 use super::work::key;
 
+/// Triangles an augmenting-path search from one free triangle may reach. Large: a free
+/// triangle's nearest partner is often tens of pairs away (with 64, twice as many triangles
+/// were left on the bunny), and the searches that find nothing are few.
+const AUGMENT_VISITS: usize = 16_384;
+
 /// A candidate pair of triangles and the quad they make.
 struct Candidate {
     f1: u32,
@@ -182,7 +187,7 @@ pub(crate) fn pair_triangles(
                 prev_odd[z as usize] = y;
                 queue.push_back(z);
                 visited += 1;
-                if visited > 64 {
+                if visited > AUGMENT_VISITS {
                     break 'bfs;
                 }
             }

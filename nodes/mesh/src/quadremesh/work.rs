@@ -7,8 +7,19 @@
 use glam::DVec3;
 use montedoro_geom::spatial::{TriangleBvh, closest_point_on_triangle};
 use rayon::prelude::*;
-use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashSet};
+use std::collections::HashSet;
+
+use crate::heap::{RadixHeap, RadixKey};
+
+/// A queued short edge: the bits of its length ratio (the key), then its ends.
+#[derive(Clone, Copy)]
+struct Short(u64, u32, u32);
+
+impl RadixKey for Short {
+    fn key(&self) -> u64 {
+        self.0
+    }
+}
 
 /// A vertex free to move on the surface.
 pub(crate) const SMOOTH: u8 = 0;
@@ -431,18 +442,24 @@ impl WorkMesh {
         total
     }
 
-    /// Collapses edges shorter than `ratio` × target, shortest first.
+    /// Collapses edges shorter than `ratio` × target, shortest first (an edge a collapse makes
+    /// shorter than the last one taken goes next).
     pub fn collapse_short(&mut self, ratio: f64, max_ratio: f64) -> usize {
-        let mut heap: BinaryHeap<Reverse<(u64, u32, u32)>> = BinaryHeap::new();
-        for (a, b) in self.edges() {
-            let r = self.ratio(a, b);
-            if r < ratio {
-                heap.push(Reverse((r.to_bits(), a, b)));
-            }
-        }
+        // A radix heap: the first round collapses a million-triangle input to the working
+        // density, and a binary heap's pops took a sixth of the whole remesh there. Ratios are
+        // non-negative, so their bits order as they do.
+        let short: Vec<Short> = self
+            .edges()
+            .into_iter()
+            .filter_map(|(a, b)| {
+                let r = self.ratio(a, b);
+                (r < ratio).then_some(Short(r.to_bits(), a, b))
+            })
+            .collect();
+        let mut heap = RadixHeap::from_vec(short);
         let mut done = 0;
         let mut nb = Vec::new();
-        while let Some(Reverse((bits, a, b))) = heap.pop() {
+        while let Some(Short(bits, a, b)) = heap.pop() {
             if !self.vert_alive[a as usize] || !self.vert_alive[b as usize] {
                 continue;
             }
@@ -451,7 +468,7 @@ impl WorkMesh {
                 continue;
             }
             if r.to_bits() != bits {
-                heap.push(Reverse((r.to_bits(), a, b)));
+                heap.push(Short(r.to_bits(), a, b));
                 continue;
             }
             if let Some((rm, k, p)) = self.collapse_plan(a, b, max_ratio) {
@@ -461,7 +478,7 @@ impl WorkMesh {
                 for &w in &nb {
                     let r = self.ratio(k, w);
                     if r < ratio {
-                        heap.push(Reverse((r.to_bits(), k.min(w), k.max(w))));
+                        heap.push(Short(r.to_bits(), k.min(w), k.max(w)));
                     }
                 }
             }
@@ -720,6 +737,12 @@ impl WorkMesh {
     /// Alive vertices and faces renumbered densely: positions, triangles, classes, boundary
     /// target sizes and feature edges in the new numbering.
     pub fn compact(&self) -> Compact {
+        self.compact_map().0
+    }
+
+    /// [`WorkMesh::compact`] and the compact index of every vertex (`u32::MAX` for those
+    /// dropped). The map is monotone, so anything ordered by vertex index keeps its order.
+    pub fn compact_map(&self) -> (Compact, Vec<u32>) {
         let mut map = vec![u32::MAX; self.pos.len()];
         let mut pos = Vec::new();
         let mut class = Vec::new();
@@ -745,13 +768,16 @@ impl WorkMesh {
             .filter(|(a, b)| map[*a as usize] != u32::MAX && map[*b as usize] != u32::MAX)
             .map(|&(a, b)| key(map[a as usize], map[b as usize]))
             .collect();
-        Compact {
-            pos,
-            tris,
-            class,
-            feat,
-            size,
-        }
+        (
+            Compact {
+                pos,
+                tris,
+                class,
+                feat,
+                size,
+            },
+            map,
+        )
     }
 }
 

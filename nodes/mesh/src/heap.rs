@@ -1,4 +1,4 @@
-//! The collapse queue: a monotone radix heap. The queue of a million-triangle mesh sees millions
+//! The collapse queue of Decimate and of QuadRemesh's working remesh: a monotone radix heap. The queue of a million-triangle mesh sees millions
 //! of pushes and pops of 16-byte entries; a 4-ary heap (itself faster than
 //! `std::collections::BinaryHeap`) spent 25 % of a 1.5 M-triangle decimation in its sift-downs,
 //! one cache miss per level. Collapse costs only grow as quadrics accumulate, except for the
