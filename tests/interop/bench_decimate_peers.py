@@ -4,7 +4,8 @@ Run: .venv/bin/python tests/interop/bench_decimate_peers.py [--quick] [--synthet
 (--synthetic N: only the synthetic statue TIN of about N triangles, at 70 %, 30 % and 10 %.)
 Builds nodes/mesh/examples/decimate_cli.rs (release) for our numbers. Every result, ours and the
 peers', is measured by the same code below: mean and max distance from the original vertices to
-the result (open3d RaycastingScene, as a fraction of the input's bounding-box diagonal),
+the result (MeshLab's Hausdorff filter in double precision, as a fraction of the input's
+bounding-box diagonal),
 non-manifold edges, fold-overs (adjacent faces more than 150 degrees apart), boundary edges
 added, and the time of the algorithm alone (reading and writing excluded). Prints one table.
 Reads ../shared/data; prints "skipped: ../shared/data not present" when it is missing.
@@ -76,14 +77,23 @@ def topology(v, f):
 
 
 def distances(v_orig, v, f, diag):
-    import open3d as o3d
+    """Mean and max distance from every original vertex to the result, in double precision
+    (MeshLab's Hausdorff filter, sampling exactly the vertices). open3d's RaycastingScene works
+    in float32, whose rounding (about 1e-7 of the diagonal) swamped the sub-nanometre
+    distances of a light reduction."""
+    import pymeshlab
 
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(
-        o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32))
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(v_orig, np.float64), np.zeros((0, 3), np.int32)))
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(v, np.float64), np.asarray(f, np.int32)))
+    # Points further than `maxdist` from the result are dropped silently, so it is far.
+    r = ms.get_hausdorff_distance(
+        sampledmesh=0, targetmesh=1, samplevert=True, sampleedge=False, sampleface=False,
+        samplenum=len(v_orig), maxdist=pymeshlab.PureValue(float(10.0 * diag)),
     )
-    d = scene.compute_distance(o3d.core.Tensor(v_orig.astype(np.float32))).numpy()
-    return float(d.mean() / diag), float(d.max() / diag)
+    if r["n_samples"] != len(v_orig):
+        raise RuntimeError(f"distance measured at {r['n_samples']} of {len(v_orig)} vertices")
+    return float(r["mean"] / diag), float(r["max"] / diag)
 
 
 def run_ours(path, ratio, extra=()):

@@ -128,10 +128,19 @@ impl RadixKey for Entry {
 const WAIVE_QUALITY: u32 = 1 << 31;
 
 /// Cost factor of a collapse that would create a triangle below the quality floor: it goes back
-/// into the heap at this multiple of its cost (plus a hundredth of its edge length, squared), and
-/// is taken when nothing cheaper is left. Rejecting such collapses outright left only expensive
-/// ones elsewhere: on a sliver-rich marching-tetrahedra TIN at 10 % the mean distance grew 300×.
+/// into the heap at this multiple of its cost (plus [`QUALITY_EDGE_WEIGHT`] × its edge length
+/// squared), and is taken when nothing cheaper is left. Rejecting such collapses outright left
+/// only expensive ones elsewhere: on a sliver-rich marching-tetrahedra TIN at 10 % the mean
+/// distance grew 300×.
 const QUALITY_PENALTY: f64 = 4.0;
+
+/// Weight of the squared edge length in a quality-rejected collapse's new cost: it orders the
+/// free (flat) ones, shortest first, and keeps them behind the cheap collapses of flat regions.
+/// Small: at 1e-4 (a hundredth of the length) it outweighed the real error of the curved ones,
+/// and the 1.5 M-triangle statue at 10 % came out 6 % further from the input than pymeshlab's
+/// (1e-6: 4 % closer; the real scans' distances the same to three digits); at 0 the flat ones
+/// pop at once, in a loop of rejections, and the run took 40 s.
+const QUALITY_EDGE_WEIGHT: f64 = 1e-6;
 
 const ALIVE: u8 = 1;
 const BOUNDARY: u8 = 2;
@@ -583,7 +592,7 @@ impl State {
                 Err(Reject::Quality) => {
                     tally.rejected_quality += 1;
                     let edge = self.pos[a as usize].distance_squared(self.pos[b as usize]);
-                    let penalised = QUALITY_PENALTY * cost + 1e-4 * edge;
+                    let penalised = QUALITY_PENALTY * cost + QUALITY_EDGE_WEIGHT * edge;
                     heap.push(Entry::new(penalised, a, b, t | WAIVE_QUALITY));
                 }
                 Err(Reject::Locked) => tally.rejected_locked += 1,
