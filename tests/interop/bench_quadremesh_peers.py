@@ -1,8 +1,9 @@
 """Peer benchmark for QuadRemesh: on the real meshes in ../shared/data, runs Instant Meshes
 (pyinstantmeshes, pure quad, deterministic) and then our quadremesh_cli example at the face count
 Instant Meshes produced, and measures both outputs with the same code: share of quads, share of
-valence-4 interior vertices, folded faces (normal against the input's), mean distance of the output vertices to the input and the symmetric
-max (Hausdorff) distance, both as a fraction of the input's bbox diagonal, boundary edges,
+valence-4 interior vertices, folded faces (normal against the input's), mean distance of the
+output vertices to the input and the symmetric max (Hausdorff) distance, both in double
+precision (MeshLab's Hausdorff filter) as a fraction of the input's bbox diagonal, boundary edges,
 non-manifold edges and vertices, orientation, and time. Prints one table with both tools.
 
 Our remesher runs once per `--subdivisions` value (default both 1 and 2: one split of the paired
@@ -127,8 +128,10 @@ def distances(vin, fin, vout, fout):
         return s
 
     s_in = scene(vin, fin)
-    d_out = s_in.compute_distance(o3d.core.Tensor(vout.astype(np.float32))).numpy()
-    d_in = scene(vout, tris_out).compute_distance(o3d.core.Tensor(vin.astype(np.float32))).numpy()
+    # Distances in double precision (MeshLab's Hausdorff filter at every vertex): a float32
+    # scene rounds at about 1e-7 of the diagonal, above our mean distance.
+    mean_out, max_out = vertex_distances(vout, vin, fin, diag)
+    _, max_in = vertex_distances(vin, vout, tris_out, diag)
     # Folded faces: normal opposite to the input triangle closest to the face centre.
     centres = np.asarray([vout[f].mean(0) for f in fout], np.float32)
     tid = s_in.compute_closest_points(o3d.core.Tensor(centres))["primitive_ids"].numpy()
@@ -138,7 +141,24 @@ def distances(vin, fin, vout, fout):
         p = vout[f]
         n = sum(np.cross(p[k], p[(k + 1) % len(f)]) for k in range(len(f)))
         folded += int(np.dot(n, fn_in[t]) <= 0)
-    return float(d_out.mean()) / diag, float(max(d_out.max(), d_in.max())) / diag, folded
+    return mean_out / diag, max(max_out, max_in) / diag, folded
+
+
+def vertex_distances(points, v, f, diag):
+    """Mean and max distance from `points` to the mesh (v, f), in double precision."""
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(points, np.float64), np.zeros((0, 3), np.int32)))
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(v, np.float64), np.asarray(f, np.int32)))
+    # Points further than `maxdist` from the mesh are dropped silently, so it is far.
+    r = ms.get_hausdorff_distance(
+        sampledmesh=0, targetmesh=1, samplevert=True, sampleedge=False, sampleface=False,
+        samplenum=len(points), maxdist=pymeshlab.PureValue(float(10.0 * diag)),
+    )
+    if r["n_samples"] != len(points):
+        raise RuntimeError(f"distance measured at {r['n_samples']} of {len(points)} points")
+    return float(r["mean"]), float(r["max"])
 
 
 def write_obj(path, v, f):
