@@ -20,6 +20,8 @@ import time
 
 import numpy as np
 
+from hausdorff import point_distances
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(ROOT, "..", "shared", "data")
 MESHES = [
@@ -77,23 +79,9 @@ def topology(v, f):
 
 
 def distances(v_orig, v, f, diag):
-    """Mean and max distance from every original vertex to the result, in double precision
-    (MeshLab's Hausdorff filter, sampling exactly the vertices). open3d's RaycastingScene works
-    in float32, whose rounding (about 1e-7 of the diagonal) swamped the sub-nanometre
-    distances of a light reduction."""
-    import pymeshlab
-
-    ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(np.asarray(v_orig, np.float64), np.zeros((0, 3), np.int32)))
-    ms.add_mesh(pymeshlab.Mesh(np.asarray(v, np.float64), np.asarray(f, np.int32)))
-    # Points further than `maxdist` from the result are dropped silently, so it is far.
-    r = ms.get_hausdorff_distance(
-        sampledmesh=0, targetmesh=1, samplevert=True, sampleedge=False, sampleface=False,
-        samplenum=len(v_orig), maxdist=pymeshlab.PureValue(float(10.0 * diag)),
-    )
-    if r["n_samples"] != len(v_orig):
-        raise RuntimeError(f"distance measured at {r['n_samples']} of {len(v_orig)} vertices")
-    return float(r["mean"] / diag), float(r["max"] / diag)
+    """Mean and max distance from every original vertex to the result, over the diagonal."""
+    mean, mx = point_distances(v_orig, v, f, diag)
+    return mean / diag, mx / diag
 
 
 def run_ours(path, ratio, extra=()):

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hausdorff import point_distances
+
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT.parent / "shared" / "data"
 MESHES = {
@@ -130,8 +132,8 @@ def distances(vin, fin, vout, fout):
     s_in = scene(vin, fin)
     # Distances in double precision (MeshLab's Hausdorff filter at every vertex): a float32
     # scene rounds at about 1e-7 of the diagonal, above our mean distance.
-    mean_out, max_out = vertex_distances(vout, vin, fin, diag)
-    _, max_in = vertex_distances(vin, vout, tris_out, diag)
+    mean_out, max_out = point_distances(vout, vin, fin, diag)
+    _, max_in = point_distances(vin, vout, tris_out, diag)
     # Folded faces: normal opposite to the input triangle closest to the face centre.
     centres = np.asarray([vout[f].mean(0) for f in fout], np.float32)
     tid = s_in.compute_closest_points(o3d.core.Tensor(centres))["primitive_ids"].numpy()
@@ -143,22 +145,6 @@ def distances(vin, fin, vout, fout):
         folded += int(np.dot(n, fn_in[t]) <= 0)
     return mean_out / diag, max(max_out, max_in) / diag, folded
 
-
-def vertex_distances(points, v, f, diag):
-    """Mean and max distance from `points` to the mesh (v, f), in double precision."""
-    import pymeshlab
-
-    ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(np.asarray(points, np.float64), np.zeros((0, 3), np.int32)))
-    ms.add_mesh(pymeshlab.Mesh(np.asarray(v, np.float64), np.asarray(f, np.int32)))
-    # Points further than `maxdist` from the mesh are dropped silently, so it is far.
-    r = ms.get_hausdorff_distance(
-        sampledmesh=0, targetmesh=1, samplevert=True, sampleedge=False, sampleface=False,
-        samplenum=len(points), maxdist=pymeshlab.PureValue(float(10.0 * diag)),
-    )
-    if r["n_samples"] != len(points):
-        raise RuntimeError(f"distance measured at {r['n_samples']} of {len(points)} points")
-    return float(r["mean"]), float(r["max"])
 
 
 def write_obj(path, v, f):
