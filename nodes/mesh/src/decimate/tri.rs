@@ -139,7 +139,7 @@ const QUALITY_PENALTY: f64 = 4.0;
 /// Small: at 1e-4 (a hundredth of the length) it outweighed the real error of the curved ones,
 /// and the 1.5 M-triangle statue at 10 % came out 6 % further from the input than pymeshlab's
 /// (1e-6: 4 % closer; the real scans' distances the same to three digits); at 0 the flat ones
-/// pop at once, in a loop of rejections, and the run took 40 s.
+/// pop again at once, and the same run took 40 s.
 const QUALITY_EDGE_WEIGHT: f64 = 1e-6;
 
 const ALIVE: u8 = 1;
