@@ -925,7 +925,6 @@ fn fold_collapse_plan(
 /// input vertices, and sweeping them every iteration cost as much as the field itself.
 fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVec3>) {
     let (c, map) = work.compact_map();
-    let adj = Adjacency::new(c.pos.len(), &c.tris);
     let alive: Vec<f64> = work
         .size
         .iter()
@@ -934,16 +933,7 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
         .map(|(s, _)| *s)
         .collect();
     let h = alive.iter().sum::<f64>() / alive.len().max(1) as f64;
-    let f = orientation_field(
-        &c.pos,
-        &c.tris,
-        &c.class,
-        &c.feat,
-        &adj,
-        h,
-        opts.smoothing_iterations.min(10),
-        1.0,
-    );
+    let f = compact_field(&c, h, opts.smoothing_iterations.min(10));
     let mut dir = vec![DVec3::ZERO; work.pos.len()];
     let mut normal = vec![DVec3::ZERO; work.pos.len()];
     for (v, &m) in map.iter().enumerate() {
@@ -1343,19 +1333,15 @@ fn compact_with_field(
     smoothing_iterations: usize,
 ) -> (work::Compact, field::OrientationField) {
     let c = work.compact();
-    let adj = Adjacency::new(c.pos.len(), &c.tris);
     let h = c.size.iter().sum::<f64>() / c.size.len().max(1) as f64;
-    let fld = orientation_field(
-        &c.pos,
-        &c.tris,
-        &c.class,
-        &c.feat,
-        &adj,
-        h,
-        smoothing_iterations,
-        1.0,
-    );
+    let fld = compact_field(&c, h, smoothing_iterations);
     (c, fld)
+}
+
+/// The orientation field of a compacted working mesh at mean edge length `h`.
+fn compact_field(c: &work::Compact, h: f64, iterations: usize) -> field::OrientationField {
+    let adj = Adjacency::new(c.pos.len(), &c.tris);
+    orientation_field(&c.pos, &c.tris, &c.class, &c.feat, &adj, h, iterations, 1.0)
 }
 
 /// Output faces a layout will give after `levels` splits (pure quad: a quad makes 4, a

@@ -372,10 +372,7 @@ impl<'a> Optimizer<'a> {
     /// of its edge neighbours, in the plane of its faces, when every face around it stays convex.
     fn smooth(&mut self) {
         for v in 0..self.pos.len() as u32 {
-            if self.class[v as usize] != SMOOTH
-                || self.boundary[v as usize]
-                || self.around[v as usize].is_empty()
-            {
+            if self.class[v as usize] != SMOOTH || self.boundary[v as usize] {
                 continue;
             }
             let nb = self.edge_neighbours(v);
