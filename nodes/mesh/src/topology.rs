@@ -95,14 +95,14 @@ pub(crate) fn tri_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
 }
 
 /// Shape quality of a triangle in `[0, 1]`: `4√3·area / Σ edge²` (1 for equilateral, 0 for
-/// degenerate).
+/// degenerate), given the length of `tri_normal(a, b, c)` (which the callers have at hand).
 #[inline]
-pub(crate) fn tri_quality(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+pub(crate) fn tri_quality_of(a: DVec3, b: DVec3, c: DVec3, normal_length: f64) -> f64 {
     let l = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
     if l <= 0.0 {
         return 0.0;
     }
-    2.0 * 3f64.sqrt() * tri_normal(a, b, c).length() / l
+    2.0 * 3f64.sqrt() * normal_length / l
 }
 
 /// Sorted list of undirected edges `(lo, hi, face)` of all faces (consecutive vertices;

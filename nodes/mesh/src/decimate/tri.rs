@@ -12,7 +12,7 @@ use super::{
     BoundaryMode, DecimateMode, DecimateOptions, DecimateReport, target_faces, within_target,
 };
 use crate::heap::{RadixHeap, RadixKey};
-use crate::topology::{tri_normal, tri_quality};
+use crate::topology::{tri_normal, tri_quality_of};
 use glam::{DMat3, DVec3};
 use montedoro_geom::{Faces, Mesh};
 use rayon::prelude::*;
@@ -331,41 +331,6 @@ impl State {
         if self.locked_boundary && shared.len() == 1 {
             return Err(Reject::Locked);
         }
-        // Link condition: the common neighbours of s and r are exactly the opposite vertices.
-        self.stamp = self.stamp.wrapping_add(2);
-        if self.stamp < 2 {
-            self.mark.iter_mut().for_each(|m| *m = 0);
-            self.stamp = 2;
-        }
-        let (st, st2) = (self.stamp, self.stamp + 1);
-        for &f in fs {
-            for &v in &self.tris[f as usize] {
-                if v != s {
-                    self.mark[v as usize] = st;
-                }
-            }
-        }
-        let mut common = 0;
-        for &f in fr {
-            for &v in &self.tris[f as usize] {
-                if v != r && v != s && self.mark[v as usize] == st {
-                    self.mark[v as usize] = st2;
-                    common += 1;
-                }
-            }
-        }
-        if common != shared.len() {
-            return Err(Reject::Topology);
-        }
-        for &f in shared {
-            let t = self.tris[f as usize];
-            let c = t.iter().copied().find(|&v| v != s && v != r).unwrap_or(s);
-            let n = self.alive_face_count(c);
-            let boundary = self.is(c, BOUNDARY);
-            if (!boundary && n <= 3) || (boundary && n <= 1) {
-                return Err(Reject::Topology);
-            }
-        }
         // Geometry of the faces that stay, rotated so the moved corner comes first.
         let mut fan = std::mem::take(&mut self.fan);
         fan.clear();
@@ -385,11 +350,47 @@ impl State {
                 if l1 <= 1e-300 || l1.is_nan() || n0.dot(n1) < self.cos_normal * l0 * l1 {
                     return Err(Reject::Normal);
                 }
-                let q1 = tri_quality(p, px, py);
-                if q1 < min_quality && q1 < tri_quality(old, px, py) {
+                let q1 = tri_quality_of(p, px, py, l1);
+                if q1 < min_quality && q1 < tri_quality_of(old, px, py, l0) {
                     return Err(Reject::Quality);
                 }
                 fan.push((f, x, y, n1 / l1));
+            }
+            // Link condition: the common neighbours of s and r are exactly the opposite vertices
+            // (after the geometry, which rejects far more often and reads less).
+            self.stamp = self.stamp.wrapping_add(2);
+            if self.stamp < 2 {
+                self.mark.iter_mut().for_each(|m| *m = 0);
+                self.stamp = 2;
+            }
+            let (st, st2) = (self.stamp, self.stamp + 1);
+            for &f in fs {
+                for &v in &self.tris[f as usize] {
+                    if v != s {
+                        self.mark[v as usize] = st;
+                    }
+                }
+            }
+            let mut common = 0;
+            for &f in fr {
+                for &v in &self.tris[f as usize] {
+                    if v != r && v != s && self.mark[v as usize] == st {
+                        self.mark[v as usize] = st2;
+                        common += 1;
+                    }
+                }
+            }
+            if common != shared.len() {
+                return Err(Reject::Topology);
+            }
+            for &f in shared {
+                let t = self.tris[f as usize];
+                let c = t.iter().copied().find(|&v| v != s && v != r).unwrap_or(s);
+                let n = self.alive_face_count(c);
+                let boundary = self.is(c, BOUNDARY);
+                if (!boundary && n <= 3) || (boundary && n <= 1) {
+                    return Err(Reject::Topology);
+                }
             }
             // Adjacent faces of the new fan.
             for i in 0..fan.len() {
@@ -679,22 +680,23 @@ impl State {
         (state, faces)
     }
 
-    /// Decimates `blocks` slabs of the mesh in parallel until all but [`SEQUENTIAL_SHARE`] of
-    /// the blocks' share of the reduction to `target` is done, then writes them back and
-    /// rebuilds the adjacency. The blocks take collapses in rounds of a common cost bound that
-    /// grows each round, so the cheap collapses go first everywhere, as they would in one
-    /// queue; what is left (the frozen seams between blocks and the last part of the
-    /// reduction) runs on the whole mesh afterwards. The slabs, the bounds and every block's
-    /// order depend only on the mesh, so the result is the same for any number of threads.
-    /// Returns the faces alive and the blocks' peak bytes.
+    /// Decimates the slabs `bounds[k]..bounds[k + 1]` of the vertex order in parallel until
+    /// all but [`SEQUENTIAL_SHARE`] of the blocks' share of the reduction to `target` is done,
+    /// then writes them back and rebuilds the adjacency. The blocks take collapses in rounds of
+    /// a common cost bound that grows each round, so the cheap collapses go first everywhere,
+    /// as they would in one queue; what is left (the frozen seams between blocks and the last
+    /// part of the reduction) is for a pass with other slabs or the whole mesh afterwards. The
+    /// slabs, the bounds and every block's order depend only on the mesh, so the result is the
+    /// same for any number of threads. Returns the faces alive and the blocks' peak bytes.
     fn reduce_in_blocks(
         &mut self,
-        blocks: usize,
+        bounds: &[u32],
         target: usize,
         tally: &mut Tally,
     ) -> (usize, usize) {
         let nv = self.pos.len();
-        let nf = self.tris.len();
+        let nf = self.face_alive.iter().filter(|&&a| a).count();
+        let blocks = bounds.len() - 1;
         struct Block {
             lo: u32,
             state: State,
@@ -704,17 +706,19 @@ impl State {
             tally: Tally,
             done: bool,
         }
-        let bound_of = |k: usize| (nv * k / blocks) as u32;
         let mut candidates: Vec<Vec<u32>> = vec![Vec::new(); blocks];
         for (f, t) in self.tris.iter().enumerate() {
+            if !self.face_alive[f] {
+                continue;
+            }
             let v = t.iter().copied().min().unwrap_or(0);
-            let k = (0..blocks).rfind(|&k| bound_of(k) <= v).unwrap_or(0);
+            let k = bounds[1..blocks].partition_point(|&b| b <= v);
             candidates[k].push(f as u32);
         }
         let mut parts: Vec<Block> = (0..blocks)
             .into_par_iter()
             .map(|k| {
-                let (lo, hi) = (bound_of(k), bound_of(k + 1));
+                let (lo, hi) = (bounds[k], bounds[k + 1]);
                 let (state, faces) = self.block(lo, hi, &candidates[k]);
                 let heap = RadixHeap::from_vec(state.all_entries());
                 let alive = faces.len();
@@ -921,6 +925,10 @@ fn single_fan(
 /// queue over the whole mesh would).
 const BOUND_STEP: f32 = 1.25;
 
+/// Share of the input's faces left above the target below which the second, shifted pass of
+/// blocks is not worth its set-up.
+const SECOND_PASS_MIN_SHARE: f64 = 0.01;
+
 /// Share of the reduction left to the whole mesh after the parallel blocks.
 const SEQUENTIAL_SHARE: f64 = 0.15;
 
@@ -970,9 +978,10 @@ fn decimate_in_blocks(
         }
     }
 
-    // Plane quadrics, area weighted, in coordinates centred on the bounding box.
-    let mut quad = vec![Quadric::default(); nv];
-    let unit_normals: Vec<DVec3> = tris
+    // Plane quadrics, area weighted, in coordinates centred on the bounding box. Each vertex
+    // sums its faces' planes in face order (its reference run), in parallel; the sums are the
+    // ones a scatter over the faces in order would give.
+    let area_normals: Vec<DVec3> = tris
         .par_iter()
         .map(|t| {
             tri_normal(
@@ -982,19 +991,34 @@ fn decimate_in_blocks(
             )
         })
         .collect();
-    for (f, t) in tris.iter().enumerate() {
-        let n2 = unit_normals[f];
+    let plane_of = |f: u32| {
+        let n2 = area_normals[f as usize];
         let l = n2.length();
         if l.is_nan() || l <= 0.0 {
-            continue;
+            return None;
         }
         let n = n2 / l;
-        let d = -n.dot(mesh.positions[t[0] as usize] - centre);
-        let q = Quadric::plane(n, d, if opts.area_weighted { 0.5 * l } else { 1.0 });
-        for &v in t {
-            quad[v as usize].add(&q);
-        }
-    }
+        let p0 = mesh.positions[tris[f as usize][0] as usize];
+        let d = -n.dot(p0 - centre);
+        Some(Quadric::plane(
+            n,
+            d,
+            if opts.area_weighted { 0.5 * l } else { 1.0 },
+        ))
+    };
+    let mut quad: Vec<Quadric> = (0..nv)
+        .into_par_iter()
+        .map(|v| {
+            let s = vstart[v] as usize;
+            let mut q = Quadric::default();
+            for &f in &refs[s..s + vcount[v] as usize] {
+                if let Some(p) = plane_of(f) {
+                    q.add(&p);
+                }
+            }
+            q
+        })
+        .collect();
     // Edges: boundary and feature constraints, non-manifold and inconsistent edges freeze.
     let edges = sorted_edges(&vstart, &vcount, &refs, &tris, &vec![true; nf]);
     let boundary_w = match opts.boundary {
@@ -1012,7 +1036,7 @@ fn decimate_in_blocks(
             mesh.positions[b as usize] - centre,
         );
         let e = pb - pa;
-        let n = unit_normals[f as usize].normalize_or_zero();
+        let n = area_normals[f as usize].normalize_or_zero();
         let m = e.cross(n).normalize_or_zero();
         if m != DVec3::ZERO && w > 0.0 {
             let scale = if opts.area_weighted {
@@ -1045,8 +1069,8 @@ fn decimate_in_blocks(
                     flags[b as usize] |= FROZEN;
                 } else if let Some(c) = feature_cos {
                     let (nf_, ng) = (
-                        unit_normals[f as usize].normalize_or_zero(),
-                        unit_normals[g as usize].normalize_or_zero(),
+                        area_normals[f as usize].normalize_or_zero(),
+                        area_normals[g as usize].normalize_or_zero(),
                     );
                     if nf_.dot(ng) < c {
                         constraint(&mut quad, a, b, f, opts.feature_weight);
@@ -1061,7 +1085,7 @@ fn decimate_in_blocks(
         }
         s = e;
     }
-    drop(unit_normals);
+    drop(area_normals);
     // Vertices whose faces form more than one fan freeze.
     let multi_fan: Vec<u32> = (0..nv as u32)
         .into_par_iter()
@@ -1138,10 +1162,22 @@ fn decimate_in_blocks(
     // the time and doubled the (sub-nanometre) mean distance; at 30 % and 10 % they save a third
     // and more at equal or smaller distances.
     if blocks > 1 && 2 * target <= nf {
-        // The first part of the reduction in parallel blocks, the rest on the whole mesh.
-        let (alive, bytes) = st.reduce_in_blocks(blocks, target, &mut tally);
+        // The first part of the reduction in parallel blocks; then most of what is left in
+        // blocks shifted by half a slab, whose middles are the first pass's frozen seams; the
+        // rest on the whole mesh.
+        let nv = st.pos.len();
+        let even: Vec<u32> = (0..=blocks).map(|k| (nv * k / blocks) as u32).collect();
+        let (alive, bytes) = st.reduce_in_blocks(&even, target, &mut tally);
         alive_faces = alive;
         block_bytes = bytes;
+        if (alive_faces - target) as f64 > SECOND_PASS_MIN_SHARE * nf as f64 {
+            let mut shifted = vec![0];
+            shifted.extend((0..blocks).map(|k| (nv * (2 * k + 1) / (2 * blocks)) as u32));
+            shifted.push(nv as u32);
+            let (alive, bytes) = st.reduce_in_blocks(&shifted, target, &mut tally);
+            alive_faces = alive;
+            block_bytes = block_bytes.max(bytes);
+        }
     }
     let mut pass = 0;
     while alive_faces > target {
