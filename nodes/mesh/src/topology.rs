@@ -6,13 +6,13 @@ use montedoro_geom::spatial::TriangleBvh;
 use montedoro_geom::{Faces, Mesh};
 use rayon::prelude::*;
 
-/// Total order on positions: x, then y, then z (IEEE total order, `-0.0` equal to `0.0`).
-fn cmp_pos(a: DVec3, b: DVec3) -> std::cmp::Ordering {
-    let k = |x: f64| if x == 0.0 { 0.0 } else { x };
-    k(a.x)
-        .total_cmp(&k(b.x))
-        .then(k(a.y).total_cmp(&k(b.y)))
-        .then(k(a.z).total_cmp(&k(b.z)))
+/// Key of `x` in IEEE total order as an unsigned integer (`-0.0` equal to `0.0`): keys compare
+/// as `f64::total_cmp` does, so sorts run on plain integers instead of looking positions up.
+fn total_key(x: f64) -> u64 {
+    let x = if x == 0.0 { 0.0 } else { x };
+    let b = x.to_bits() as i64;
+    let t = b ^ ((((b >> 63) as u64) >> 1) as i64);
+    (t as u64) ^ (1 << 63)
 }
 
 /// A mesh brought to canonical order, with the maps back to the input.
@@ -33,10 +33,19 @@ pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
             *r = true;
         }
     }
-    let mut order: Vec<u32> = (0..n as u32).filter(|&v| referenced[v as usize]).collect();
-    order.par_sort_by(|&a, &b| {
-        cmp_pos(mesh.positions[a as usize], mesh.positions[b as usize]).then(a.cmp(&b))
-    });
+    // Sorted by value (x, y, z keys, then index): on a 1.4M-triangle scan in file order, the
+    // comparator sort that looked positions up took a sixth of the decimation.
+    let mut keys: Vec<(u64, u64, u64, u32)> = (0..n as u32)
+        .into_par_iter()
+        .filter(|&v| referenced[v as usize])
+        .map(|v| {
+            let p = mesh.positions[v as usize];
+            (total_key(p.x), total_key(p.y), total_key(p.z), v)
+        })
+        .collect();
+    keys.par_sort_unstable();
+    let order: Vec<u32> = keys.iter().map(|k| k.3).collect();
+    drop(keys);
     let mut new_of = vec![u32::MAX; n];
     for (i, &o) in order.iter().enumerate() {
         new_of[o as usize] = i as u32;
@@ -65,12 +74,35 @@ pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
         );
     }
     let face = |i: u32| &flat[offsets[i as usize] as usize..offsets[i as usize + 1] as usize];
-    let mut forder: Vec<u32> = (0..mesh.faces.len() as u32).collect();
-    forder.par_sort_by(|&a, &b| face(a).cmp(face(b)).then(a.cmp(&b)));
-    let mut faces = Faces::with_capacity(forder.len(), 3);
-    for &fi in &forder {
-        faces.push(face(fi));
-    }
+    let nfaces = mesh.faces.len() as u32;
+    let (forder, faces): (Vec<u32>, Faces) = if mesh.faces.uniform_arity() == Some(3) {
+        // Triangles (the scans): the rotated corners and the index packed in one integer,
+        // sorted by value, the faces read back from the keys.
+        let mut keys: Vec<u128> = (0..nfaces)
+            .into_par_iter()
+            .map(|i| {
+                let f = face(i);
+                (f[0] as u128) << 96 | (f[1] as u128) << 64 | (f[2] as u128) << 32 | i as u128
+            })
+            .collect();
+        keys.par_sort_unstable();
+        let tris: Vec<[u32; 3]> = keys
+            .par_iter()
+            .map(|&k| [(k >> 96) as u32, (k >> 64) as u32, (k >> 32) as u32])
+            .collect();
+        (
+            keys.iter().map(|&k| k as u32).collect(),
+            Faces::from_triangles(&tris),
+        )
+    } else {
+        let mut forder: Vec<u32> = (0..nfaces).collect();
+        forder.par_sort_by(|&a, &b| face(a).cmp(face(b)).then(a.cmp(&b)));
+        let mut faces = Faces::with_capacity(forder.len(), 3);
+        for &fi in &forder {
+            faces.push(face(fi));
+        }
+        (forder, faces)
+    };
     let face_groups = mesh
         .face_groups
         .as_ref()
@@ -233,4 +265,30 @@ fn tri_tri_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
     };
     (0..3).any(|k| seg_tri(a[k], a[(k + 1) % 3], b))
         || (0..3).any(|k| seg_tri(b[k], b[(k + 1) % 3], a))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn finite_or_special() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            any::<f64>(),
+            Just(0.0),
+            Just(-0.0),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(f64::MIN_POSITIVE),
+            Just(-f64::MIN_POSITIVE),
+        ]
+    }
+
+    proptest! {
+        #[test]
+        fn total_key_orders_as_total_cmp(a in finite_or_special(), b in finite_or_special()) {
+            let z = |x: f64| if x == 0.0 { 0.0 } else { x };
+            prop_assert_eq!(total_key(a).cmp(&total_key(b)), z(a).total_cmp(&z(b)));
+        }
+    }
 }

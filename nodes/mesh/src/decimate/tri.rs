@@ -544,6 +544,13 @@ impl State {
     /// Pops and performs collapses until `alive` faces reach `floor`, the queue is empty or the
     /// cheapest entry left costs more than `max_cost` (it stays queued). Returns whether the
     /// queue ran empty.
+    ///
+    /// Entries are taken in batches: every queued entry up to [`BOUND_STEP`] times the cheapest
+    /// (and at most `max_cost`; all of cost 0 at once), in queue order, while the entries those
+    /// collapses push wait for the next batch. One entry at a time, the edges a collapse makes
+    /// cheaper pop at once and pile the next collapses onto the vertex just moved: on the 1.5M
+    /// statue at 70 %, that was 464k normal and 499k quality rejections for 223k collapses, and
+    /// 15k and 237k in batches, at a smaller distance and 0.6 of the time.
     fn run(
         &mut self,
         heap: &mut RadixHeap<Entry>,
@@ -553,53 +560,89 @@ impl State {
         tally: &mut Tally,
     ) -> bool {
         tally.peak_heap = tally.peak_heap.max(heap.len());
+        let mut batch: Vec<Entry> = Vec::new();
         while *alive > floor {
-            let Some(e) = heap.pop() else { return true };
-            if f32::from_bits((e.hi >> 32) as u32) > max_cost {
-                heap.push(e);
-                return false;
+            batch.clear();
+            let mut band = max_cost;
+            let mut empty = false;
+            loop {
+                let Some(e) = heap.pop() else {
+                    empty = true;
+                    break;
+                };
+                let cost = f32::from_bits((e.hi >> 32) as u32);
+                if cost > band {
+                    heap.push(e);
+                    break;
+                }
+                if batch.is_empty() {
+                    band = (cost * BOUND_STEP).min(max_cost);
+                }
+                batch.push(e);
             }
-            let (a, b, t) = (e.a(), e.b(), e.time());
-            if self.changed[a as usize] > t
-                || self.changed[b as usize] > t
-                || !self.is(a, ALIVE)
-                || !self.is(b, ALIVE)
-            {
-                continue;
+            if batch.is_empty() {
+                return empty;
             }
-            let Some((cost, p)) = self.cost(a, b) else {
-                tally.rejected_locked += 1;
-                continue;
-            };
-            // The survivor is the endpoint that must not move (locked boundary), else `a`.
-            let (s, r) = if self.locked_boundary && self.is(b, BOUNDARY) {
-                (b, a)
-            } else {
-                (a, b)
-            };
-            match self.check(s, r, p, !e.waives_quality()) {
-                Ok(()) => {
-                    *alive -= self.collapse(s, r, p);
-                    tally.collapses += 1;
-                    tally.max_error = tally.max_error.max(cost);
-                    self.push_edges(s, heap);
-                    tally.peak_heap = tally.peak_heap.max(heap.len());
-                    if self.refs.len() > self.compact_at {
-                        self.compact();
+            for (i, &e) in batch.iter().enumerate() {
+                if *alive <= floor {
+                    for &rest in &batch[i..] {
+                        heap.push(rest);
                     }
+                    return false;
                 }
-                Err(Reject::Topology) => tally.rejected_topology += 1,
-                Err(Reject::Normal) => tally.rejected_normal += 1,
-                Err(Reject::Quality) => {
-                    tally.rejected_quality += 1;
-                    let edge = self.pos[a as usize].distance_squared(self.pos[b as usize]);
-                    let penalised = QUALITY_PENALTY * cost + QUALITY_EDGE_WEIGHT * edge;
-                    heap.push(Entry::new(penalised, a, b, t | WAIVE_QUALITY));
-                }
-                Err(Reject::Locked) => tally.rejected_locked += 1,
+                self.attempt(e, heap, alive, tally);
             }
         }
         false
+    }
+
+    /// Performs the collapse of entry `e` if it is current and passes the checks.
+    fn attempt(
+        &mut self,
+        e: Entry,
+        heap: &mut RadixHeap<Entry>,
+        alive: &mut usize,
+        tally: &mut Tally,
+    ) {
+        let (a, b, t) = (e.a(), e.b(), e.time());
+        if self.changed[a as usize] > t
+            || self.changed[b as usize] > t
+            || !self.is(a, ALIVE)
+            || !self.is(b, ALIVE)
+        {
+            return;
+        }
+        let Some((cost, p)) = self.cost(a, b) else {
+            tally.rejected_locked += 1;
+            return;
+        };
+        // The survivor is the endpoint that must not move (locked boundary), else `a`.
+        let (s, r) = if self.locked_boundary && self.is(b, BOUNDARY) {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        match self.check(s, r, p, !e.waives_quality()) {
+            Ok(()) => {
+                *alive -= self.collapse(s, r, p);
+                tally.collapses += 1;
+                tally.max_error = tally.max_error.max(cost);
+                self.push_edges(s, heap);
+                tally.peak_heap = tally.peak_heap.max(heap.len());
+                if self.refs.len() > self.compact_at {
+                    self.compact();
+                }
+            }
+            Err(Reject::Topology) => tally.rejected_topology += 1,
+            Err(Reject::Normal) => tally.rejected_normal += 1,
+            Err(Reject::Quality) => {
+                tally.rejected_quality += 1;
+                let edge = self.pos[a as usize].distance_squared(self.pos[b as usize]);
+                let penalised = QUALITY_PENALTY * cost + QUALITY_EDGE_WEIGHT * edge;
+                heap.push(Entry::new(penalised, a, b, t | WAIVE_QUALITY));
+            }
+            Err(Reject::Locked) => tally.rejected_locked += 1,
+        }
     }
 
     /// Bytes of the working arrays (the queue not included).
@@ -737,8 +780,24 @@ impl State {
         // The blocks' share of the target, and their goal: the seams between blocks stay whole
         // for the end, and so does the last part of the reduction, where the blocks' caps
         // below would otherwise decide the distribution.
-        let share = (inside as f64 * target as f64 / nf as f64).ceil() as usize;
-        let goal = share + ((inside - share) as f64 * SEQUENTIAL_SHARE) as usize;
+        // Faces with a frozen corner mostly stay for the end; the goal counts them as they are
+        // and gives the blocks a share of the target for the rest only. Counted in the share,
+        // they made the blocks cut the rest further than one queue would: on the 1.5M statue
+        // at 10 % with 16 blocks, where 15 % of a block's vertices are frozen, that raised the
+        // mean distance by a third.
+        let fixed = parts
+            .iter()
+            .map(|b| {
+                let st = &b.state;
+                st.tris
+                    .iter()
+                    .filter(|t| t.iter().any(|&v| st.is(v, FROZEN)))
+                    .count()
+            })
+            .sum::<usize>();
+        let movable = inside - fixed;
+        let share = (movable as f64 * target as f64 / nf as f64).ceil() as usize;
+        let goal = fixed + share + ((movable - share) as f64 * SEQUENTIAL_SHARE) as usize;
         let bytes = parts
             .iter()
             .map(|b| b.state.bytes() + b.heap.len() * std::mem::size_of::<Entry>())
@@ -1170,7 +1229,7 @@ fn decimate_in_blocks(
         let (alive, bytes) = st.reduce_in_blocks(&even, target, &mut tally);
         alive_faces = alive;
         block_bytes = bytes;
-        if (alive_faces - target) as f64 > SECOND_PASS_MIN_SHARE * nf as f64 {
+        if alive_faces.saturating_sub(target) as f64 > SECOND_PASS_MIN_SHARE * nf as f64 {
             let mut shifted = vec![0];
             shifted.extend((0..blocks).map(|k| (nv * (2 * k + 1) / (2 * blocks)) as u32));
             shifted.push(nv as u32);
