@@ -314,7 +314,7 @@ fn weld(pos: &[DVec3], tol: f64, rep: &mut RepairReport) -> Vec<u32> {
             }
         }
     } else {
-        // Exact duplicates are adjacent in canonical (position-sorted) order.
+        // Exact duplicates are adjacent in canonical order (Morton code, then position).
         for v in 1..n {
             if pos[v] == pos[v - 1] {
                 rep_of[v] = rep_of[v - 1];

@@ -15,6 +15,17 @@ fn total_key(x: f64) -> u64 {
     (t as u64) ^ (1 << 63)
 }
 
+/// The low 21 bits of `x` spread to every third bit.
+fn spread3(x: u64) -> u64 {
+    let mut x = x & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f_0000_0000_ffff;
+    x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
 /// A mesh brought to canonical order, with the maps back to the input.
 pub(crate) struct Canonical {
     /// The reordered mesh (attributes reordered alongside).
@@ -22,7 +33,8 @@ pub(crate) struct Canonical {
 }
 
 /// Reorders `mesh` so the result does not depend on the input's vertex or face order:
-/// vertices sorted by position (ties — exactly coincident vertices — by input index), each
+/// vertices sorted by the Morton code of their position in the bounding box (21 bits an axis),
+/// then by position (ties — exactly coincident vertices — by input index), each
 /// face rotated to start at its smallest vertex index (orientation kept), faces sorted by
 /// their rotated index tuples (ties by input index). Unreferenced vertices are dropped.
 pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
@@ -33,18 +45,37 @@ pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
             *r = true;
         }
     }
-    // Sorted by value (x, y, z keys, then index): on a 1.4M-triangle scan in file order, the
-    // comparator sort that looked positions up took a sixth of the decimation.
-    let mut keys: Vec<(u64, u64, u64, u32)> = (0..n as u32)
+    // Morton order keeps mesh neighbours near in memory, and a range of it is a compact chunk
+    // of the surface (Decimate's parallel blocks; x-slabs had twice the frozen seam faces). The
+    // keys are sorted by value: on a 1.4M-triangle scan in file order, the comparator sort that
+    // looked positions up took a sixth of the decimation.
+    let (lo, hi) = mesh
+        .positions
+        .iter()
+        .zip(&referenced)
+        .filter(|x| *x.1)
+        .fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), (p, _)| (lo.min(*p), hi.max(*p)),
+        );
+    let scale = ((1u64 << 21) - 1) as f64 / (hi - lo).max_element().max(f64::MIN_POSITIVE);
+    let code = |p: DVec3| -> u64 {
+        if !scale.is_finite() {
+            return 0;
+        }
+        let q = ((p - lo) * scale).clamp(DVec3::ZERO, DVec3::splat(((1u64 << 21) - 1) as f64));
+        spread3(q.x as u64) | spread3(q.y as u64) << 1 | spread3(q.z as u64) << 2
+    };
+    let mut keys: Vec<(u64, u64, u64, u64, u32)> = (0..n as u32)
         .into_par_iter()
         .filter(|&v| referenced[v as usize])
         .map(|v| {
             let p = mesh.positions[v as usize];
-            (total_key(p.x), total_key(p.y), total_key(p.z), v)
+            (code(p), total_key(p.x), total_key(p.y), total_key(p.z), v)
         })
         .collect();
     keys.par_sort_unstable();
-    let order: Vec<u32> = keys.iter().map(|k| k.3).collect();
+    let order: Vec<u32> = keys.iter().map(|k| k.4).collect();
     drop(keys);
     let mut new_of = vec![u32::MAX; n];
     for (i, &o) in order.iter().enumerate() {

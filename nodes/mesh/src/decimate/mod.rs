@@ -14,7 +14,7 @@
 //! smoothing of the moved vertices.
 //!
 //! **Order independence.** The input is first brought to a canonical order (vertices sorted by
-//! position, faces rotated to start at their smallest vertex and sorted), so the output does not
+//! Morton code, then position, faces rotated to start at their smallest vertex and sorted), so the output does not
 //! depend on the input's vertex or face order; only exactly coincident vertices keep their input
 //! order among themselves. The output vertices are in that canonical order.
 //!

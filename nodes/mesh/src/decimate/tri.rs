@@ -546,7 +546,7 @@ impl State {
     /// queue ran empty.
     ///
     /// Entries are taken in batches: every queued entry up to [`BOUND_STEP`] times the cheapest
-    /// (and at most `max_cost`; all of cost 0 at once), in queue order, while the entries those
+    /// (and at most `max_cost`; all of cost 0 at once), in vertex order, while the entries those
     /// collapses push wait for the next batch. One entry at a time, the edges a collapse makes
     /// cheaper pop at once and pile the next collapses onto the vertex just moved: on the 1.5M
     /// statue at 70 %, that was 464k normal and 499k quality rejections for 223k collapses, and
@@ -583,6 +583,10 @@ impl State {
             if batch.is_empty() {
                 return empty;
             }
+            // In vertex order, which is spatial (Morton) order: the collapses of a batch
+            // then walk the mesh instead of jumping across it (a sixth of the time on a 1.4M
+            // scan).
+            batch.sort_unstable_by_key(|e| (e.a(), e.b(), e.lo));
             for (i, &e) in batch.iter().enumerate() {
                 if *alive <= floor {
                     for &rest in &batch[i..] {
@@ -656,7 +660,7 @@ impl State {
             + self.flags.capacity()
     }
 
-    /// The part of the mesh in vertex range `lo..hi` (a slab of the canonical, position-sorted
+    /// The part of the mesh in vertex range `lo..hi` (a slab of the canonical, Morton-sorted
     /// order) as a state of its own: its interior faces (all corners in the range), and every
     /// vertex on a face outside or next to such a vertex frozen. An edge that may collapse then
     /// has its whole neighbourhood — both stars, the faces across the fan's outer edges, the
