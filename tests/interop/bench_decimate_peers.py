@@ -1,7 +1,10 @@
 """Decimation and repair side by side with pymeshlab and fast-simplification on the real scans.
 
-Run: .venv/bin/python tests/interop/bench_decimate_peers.py [--quick] [--synthetic N]
-(--synthetic N: only the synthetic statue TIN of about N triangles, at 70 %, 30 % and 10 %.)
+Run: .venv/bin/python tests/interop/bench_decimate_peers.py [--quick] [--synthetic N] [--subdivided]
+(--synthetic N: only the synthetic statue TIN of about N triangles, at 70 %, 30 % and 10 %;
+--subdivided: only the armadillo scan, Loop-subdivided twice to 1.38M triangles with Gaussian
+noise of 2e-5 of its diagonal, in its file order, at the same ratios: a large real-shaped input
+without the synthetic statue's flat parts.)
 Builds nodes/mesh/examples/decimate_cli.rs (release) for our numbers. Every result, ours and the
 peers', is measured by the same code below: mean and max distance from the original vertices to
 the result (MeshLab's Hausdorff filter in double precision, as a fraction of the input's
@@ -98,6 +101,23 @@ def run_ours(path, ratio, extra=()):
     return v, f, info["seconds"], info
 
 
+def subdivided_armadillo(tmp):
+    """The armadillo, Loop-subdivided twice, with fixed-seed noise; returns the PLY path."""
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.load_new_mesh(os.path.join(DATA, "meshes/armadillo_libigl.obj"))
+    ms.meshing_surface_subdivision_loop(iterations=2, threshold=pymeshlab.PercentageValue(0))
+    m = ms.current_mesh()
+    v = m.vertex_matrix().copy()
+    diag = np.linalg.norm(v.max(axis=0) - v.min(axis=0))
+    v += np.random.default_rng(7).normal(0.0, 2e-5 * diag, v.shape)
+    ms.add_mesh(pymeshlab.Mesh(v, m.face_matrix()))
+    path = os.path.join(tmp, "armadillo_sub2.ply")
+    ms.save_current_mesh(path, binary=True)
+    return path
+
+
 def run_pymeshlab(v, f, ratio):
     import pymeshlab
 
@@ -164,6 +184,8 @@ def main():
         path = os.path.join(tmp.name, f"statue_{n}.ply")
         subprocess.run([CLI, "--synthetic", str(n), path, "--ratio", "1.0"], check=True, capture_output=True)
         inputs = [(f"statue-{n // 1000}k", path, (0.7, 0.3, 0.1))]
+    if "--subdivided" in sys.argv:
+        inputs = [("armadillo-1.4M", subdivided_armadillo(tmp.name), (0.7, 0.3, 0.1))]
     for name, path, ratios in inputs:
         v0, f0 = load(path)
         diag = float(np.linalg.norm(v0.max(axis=0) - v0.min(axis=0)))
