@@ -66,16 +66,29 @@ pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
         let q = ((p - lo) * scale).clamp(DVec3::ZERO, DVec3::splat(((1u64 << 21) - 1) as f64));
         spread3(q.x as u64) | spread3(q.y as u64) << 1 | spread3(q.z as u64) << 2
     };
-    let mut keys: Vec<(u64, u64, u64, u64, u32)> = (0..n as u32)
+    // Code and index in one integer; the rare runs of one code are then ordered by position.
+    let mut keys: Vec<u128> = (0..n as u32)
         .into_par_iter()
         .filter(|&v| referenced[v as usize])
-        .map(|v| {
-            let p = mesh.positions[v as usize];
-            (code(p), total_key(p.x), total_key(p.y), total_key(p.z), v)
-        })
+        .map(|v| (code(mesh.positions[v as usize]) as u128) << 64 | v as u128)
         .collect();
     keys.par_sort_unstable();
-    let order: Vec<u32> = keys.iter().map(|k| k.4).collect();
+    let mut order: Vec<u32> = keys.iter().map(|&k| k as u32).collect();
+    let mut start = 0;
+    while start < keys.len() {
+        let c = keys[start] >> 64;
+        let mut end = start + 1;
+        while end < keys.len() && keys[end] >> 64 == c {
+            end += 1;
+        }
+        if end - start > 1 {
+            order[start..end].sort_unstable_by_key(|&v| {
+                let p = mesh.positions[v as usize];
+                (total_key(p.x), total_key(p.y), total_key(p.z), v)
+            });
+        }
+        start = end;
+    }
     drop(keys);
     let mut new_of = vec![u32::MAX; n];
     for (i, &o) in order.iter().enumerate() {
