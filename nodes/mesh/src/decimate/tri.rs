@@ -1345,6 +1345,27 @@ mod tests {
         sum / from.positions.len() as f64 / from.bbox().diagonal()
     }
 
+    /// Many blocks leave many faces at frozen seam vertices; the goal counts them as staying,
+    /// so the blocks do not cut the rest further than one queue would (counted in the share,
+    /// 16 blocks were a third further from the input).
+    #[test]
+    fn many_blocks_stay_as_close_as_one_queue() {
+        let m = canonicalize(&statue_mesh(&StatueParams {
+            target_triangles: 120_000,
+            ..Default::default()
+        }))
+        .mesh;
+        let opts = DecimateOptions {
+            target: crate::decimate::Target::Ratio(0.1),
+            ..Default::default()
+        };
+        let (one, _) = decimate_in_blocks(&m, &opts, 1);
+        let (many, report) = decimate_in_blocks(&m, &opts, 16);
+        assert!(report.target_met, "{report:?}");
+        let (d1, d16) = (mean_distance(&m, &one), mean_distance(&m, &many));
+        assert!(d16 < 1.05 * d1, "16 blocks {d16:e}, one queue {d1:e}");
+    }
+
     /// The blocks take the collapses the whole mesh's queue would, in about the same order:
     /// the result is as sound and as close, and the same bytes for any thread count.
     #[test]
