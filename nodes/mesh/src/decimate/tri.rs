@@ -1345,11 +1345,9 @@ mod tests {
         sum / from.positions.len() as f64 / from.bbox().diagonal()
     }
 
-    /// Many blocks leave many faces at frozen seam vertices; the goal counts them as staying,
-    /// so the blocks do not cut the rest further than one queue would (counted in the share,
-    /// 16 blocks were a third further from the input).
-    #[test]
-    fn many_blocks_stay_as_close_as_one_queue() {
+    /// The 120k-triangle statue in canonical order, options for 10 %, and that decimation in one
+    /// queue.
+    fn statue_to_ten_percent_in_one_queue() -> (Mesh, DecimateOptions, Mesh) {
         let m = canonicalize(&statue_mesh(&StatueParams {
             target_triangles: 120_000,
             ..Default::default()
@@ -1360,6 +1358,15 @@ mod tests {
             ..Default::default()
         };
         let (one, _) = decimate_in_blocks(&m, &opts, 1);
+        (m, opts, one)
+    }
+
+    /// Many blocks leave many faces at frozen seam vertices; the goal counts them as staying,
+    /// so the blocks do not cut the rest further than one queue would (counted in the share,
+    /// 16 blocks were 95 times further from the input here).
+    #[test]
+    fn many_blocks_stay_as_close_as_one_queue() {
+        let (m, opts, one) = statue_to_ten_percent_in_one_queue();
         let (many, report) = decimate_in_blocks(&m, &opts, 16);
         assert!(report.target_met, "{report:?}");
         let (d1, d16) = (mean_distance(&m, &one), mean_distance(&m, &many));
@@ -1370,16 +1377,7 @@ mod tests {
     /// the result is as sound and as close, and the same bytes for any thread count.
     #[test]
     fn blocks_decimate_like_one_queue_for_any_thread_count() {
-        let m = canonicalize(&statue_mesh(&StatueParams {
-            target_triangles: 120_000,
-            ..Default::default()
-        }))
-        .mesh;
-        let opts = DecimateOptions {
-            target: crate::decimate::Target::Ratio(0.1),
-            ..Default::default()
-        };
-        let (one, _) = decimate_in_blocks(&m, &opts, 1);
+        let (m, opts, one) = statue_to_ten_percent_in_one_queue();
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
