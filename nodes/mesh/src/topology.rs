@@ -75,19 +75,14 @@ pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
     keys.par_sort_unstable();
     let mut order: Vec<u32> = keys.iter().map(|&k| k as u32).collect();
     let mut start = 0;
-    while start < keys.len() {
-        let c = keys[start] >> 64;
-        let mut end = start + 1;
-        while end < keys.len() && keys[end] >> 64 == c {
-            end += 1;
-        }
-        if end - start > 1 {
-            order[start..end].sort_unstable_by_key(|&v| {
+    for run in keys.chunk_by(|a, b| a >> 64 == b >> 64) {
+        if run.len() > 1 {
+            order[start..start + run.len()].sort_unstable_by_key(|&v| {
                 let p = mesh.positions[v as usize];
                 (total_key(p.x), total_key(p.y), total_key(p.z), v)
             });
         }
-        start = end;
+        start += run.len();
     }
     drop(keys);
     let mut new_of = vec![u32::MAX; n];

@@ -14,9 +14,10 @@
 //! smoothing of the moved vertices.
 //!
 //! **Order independence.** The input is first brought to a canonical order (vertices sorted by
-//! Morton code, then position, faces rotated to start at their smallest vertex and sorted), so the output does not
-//! depend on the input's vertex or face order; only exactly coincident vertices keep their input
-//! order among themselves. The output vertices are in that canonical order.
+//! Morton code, then position, faces rotated to start at their smallest vertex and sorted), so
+//! the output does not depend on the input's vertex or face order; only exactly coincident
+//! vertices keep their input order among themselves. The output vertices are in that canonical
+//! order.
 //!
 //! **Non-manifold input.** Vertices on non-manifold edges or with more than one face fan are
 //! frozen (never moved or merged), so decimation never adds non-manifold elements; run

@@ -750,6 +750,8 @@ impl State {
             faces: Vec<u32>,
             heap: RadixHeap<Entry>,
             alive: usize,
+            /// Faces with a frozen corner.
+            fixed: usize,
             tally: Tally,
             done: bool,
         }
@@ -769,36 +771,32 @@ impl State {
                 let (state, faces) = self.block(lo, hi, &candidates[k]);
                 let heap = RadixHeap::from_vec(state.all_entries());
                 let alive = faces.len();
+                let fixed = state
+                    .tris
+                    .iter()
+                    .filter(|t| t.iter().any(|&v| state.is(v, FROZEN)))
+                    .count();
                 Block {
                     lo,
                     state,
                     faces,
                     heap,
                     alive,
+                    fixed,
                     tally: Tally::default(),
                     done: false,
                 }
             })
             .collect();
         let inside = parts.iter().map(|b| b.faces.len()).sum::<usize>();
-        // The blocks' share of the target, and their goal: the seams between blocks stay whole
+        // The blocks' share of the target, and their goal. The seams between blocks stay whole
         // for the end, and so does the last part of the reduction, where the blocks' caps
-        // below would otherwise decide the distribution.
-        // Faces with a frozen corner mostly stay for the end; the goal counts them as they are
-        // and gives the blocks a share of the target for the rest only. Counted in the share,
-        // they made the blocks cut the rest further than one queue would: on the 1.5M statue
-        // at 10 % with 16 blocks, where 15 % of a block's vertices are frozen, that raised the
-        // mean distance by a third.
-        let fixed = parts
-            .iter()
-            .map(|b| {
-                let st = &b.state;
-                st.tris
-                    .iter()
-                    .filter(|t| t.iter().any(|&v| st.is(v, FROZEN)))
-                    .count()
-            })
-            .sum::<usize>();
+        // below would otherwise decide the distribution. Faces with a frozen corner mostly stay
+        // too: the goal counts them as they are and gives the blocks a share of the target for
+        // the rest only. Counted in the share, they made the blocks cut the rest further than
+        // one queue would: on the 1.5M statue at 10 % with 16 blocks, where 15 % of a block's
+        // vertices are frozen, that raised the mean distance by a third.
+        let fixed = parts.iter().map(|b| b.fixed).sum::<usize>();
         let movable = inside - fixed;
         let share = (movable as f64 * target as f64 / nf as f64).ceil() as usize;
         let goal = fixed + share + ((movable - share) as f64 * SEQUENTIAL_SHARE) as usize;
@@ -987,6 +985,20 @@ fn single_fan(
 /// overshoots the blocks' goal little (every block then stops at about the same cost, as one
 /// queue over the whole mesh would).
 const BOUND_STEP: f32 = 1.25;
+
+/// Bounds of `blocks` equal slabs of `nv` vertices (`0`, …, `nv`), or with `shifted` of slabs
+/// moved by half a slab (half slabs at both ends, one slab more).
+fn slab_bounds(nv: usize, blocks: usize, shifted: bool) -> Vec<u32> {
+    let at = |halves: usize| (nv * halves / (2 * blocks)) as u32;
+    if shifted {
+        let mut b = vec![0];
+        b.extend((0..blocks).map(|k| at(2 * k + 1)));
+        b.push(nv as u32);
+        b
+    } else {
+        (0..=blocks).map(|k| at(2 * k)).collect()
+    }
+}
 
 /// Share of the input's faces left above the target below which the second, shifted pass of
 /// blocks is not worth its set-up.
@@ -1229,14 +1241,12 @@ fn decimate_in_blocks(
         // blocks shifted by half a slab, whose middles are the first pass's frozen seams; the
         // rest on the whole mesh.
         let nv = st.pos.len();
-        let even: Vec<u32> = (0..=blocks).map(|k| (nv * k / blocks) as u32).collect();
-        let (alive, bytes) = st.reduce_in_blocks(&even, target, &mut tally);
+        let (alive, bytes) =
+            st.reduce_in_blocks(&slab_bounds(nv, blocks, false), target, &mut tally);
         alive_faces = alive;
         block_bytes = bytes;
         if alive_faces.saturating_sub(target) as f64 > SECOND_PASS_MIN_SHARE * nf as f64 {
-            let mut shifted = vec![0];
-            shifted.extend((0..blocks).map(|k| (nv * (2 * k + 1) / (2 * blocks)) as u32));
-            shifted.push(nv as u32);
+            let shifted = slab_bounds(nv, blocks, true);
             let (alive, bytes) = st.reduce_in_blocks(&shifted, target, &mut tally);
             alive_faces = alive;
             block_bytes = block_bytes.max(bytes);

@@ -590,6 +590,14 @@ mod tests {
         split_grid_of(4)
     }
 
+    /// [`split_grid`] wide open: the two corners 1.6 apart.
+    fn wide_split_grid() -> (Vec<DVec3>, Vec<Vec<u32>>) {
+        let (mut pos, faces) = split_grid();
+        pos[12] = DVec3::new(1.2, 2.0, 0.0);
+        pos[25] = DVec3::new(2.8, 2.0, 0.0);
+        (pos, faces)
+    }
+
     /// [`split_grid`] on an `n` x `n` grid (`n` even); the new corner is the last vertex.
     fn split_grid_of(n: u32) -> (Vec<DVec3>, Vec<Vec<u32>>) {
         let id = |i: u32, j: u32| i * (n + 1) + j;
@@ -645,10 +653,8 @@ mod tests {
 
     #[test]
     fn a_long_diagonal_is_not_collapsed() {
-        // The same split, wide open: the rhombus's x diagonal is longer than its sides.
-        let (mut pos, mut faces) = split_grid();
-        pos[12] = DVec3::new(1.2, 2.0, 0.0);
-        pos[25] = DVec3::new(2.8, 2.0, 0.0);
+        // The rhombus's x diagonal is longer than its sides.
+        let (mut pos, mut faces) = wide_split_grid();
         let class = vec![SMOOTH; pos.len()];
         let before = faces.clone();
         // The collapse alone: the passes smooth first, which pulls the corners together.
@@ -660,10 +666,8 @@ mod tests {
 
     #[test]
     fn smoothing_keeps_every_face_convex_and_the_corners_in_place() {
-        // A wide-open split: smoothing evens it out without turning any face.
-        let (mut pos, mut faces) = split_grid();
-        pos[12] = DVec3::new(1.2, 2.0, 0.0);
-        pos[25] = DVec3::new(2.8, 2.0, 0.0);
+        // Smoothing evens it out without turning any face.
+        let (mut pos, mut faces) = wide_split_grid();
         let class = vec![SMOOTH; pos.len()];
         let on_border = |v: &usize| matches!(v % 5, 0 | 4) || !(5..20).contains(v);
         let border: Vec<DVec3> = (0..25).filter(on_border).map(|v| pos[v]).collect();
