@@ -25,8 +25,9 @@
 //!    faired by umbrella smoothing of the new vertices. The longest loop of a component is its
 //!    outer boundary (a façade's edge) and is never filled when its diameter is at least
 //!    [`RepairOptions::outer_boundary_fraction`] of the component's size. In a pure quad mesh
-//!    the patch is quads instead (rings inward closed by a ladder, faired the same way), with
-//!    one triangle where the loop is odd.
+//!    the patch is quads instead (rings inward closed by a ladder, faired the same way); odd
+//!    holes are first made even in pairs by splitting a strip of quads between them, and a
+//!    hole that no strip reaches keeps one triangle.
 
 use crate::topology::{canonicalize, intersecting_faces, tri_normal};
 use glam::DVec3;
@@ -115,6 +116,9 @@ pub struct RepairReport {
     pub patch_faces: usize,
     /// Vertices added by hole filling.
     pub patch_vertices: usize,
+    /// Odd holes of a pure quad mesh made even, in pairs, by splitting a strip of quads
+    /// between them (or from one to a loop kept open), so that they too get all-quad patches.
+    pub odd_holes_evened: usize,
 }
 
 /// Why [`repair`] refused.
@@ -724,19 +728,23 @@ fn boundary_loops(faces: &[Vec<u32>]) -> Vec<Vec<u32>> {
     loops
 }
 
-fn fill_holes(
-    pos: &mut Vec<DVec3>,
-    faces: &mut Vec<Vec<u32>>,
+/// What happens to a boundary loop.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Hole {
+    Fill,
+    TooLarge,
+    OuterBoundary,
+}
+
+/// The decision for every loop: a component's longest loop is its outer boundary when it spans
+/// enough of the component; the others are filled unless too large.
+fn hole_decisions(
+    pos: &[DVec3],
+    faces: &[Vec<u32>],
+    loops: &[Vec<u32>],
     opts: &RepairOptions,
     diag: f64,
-    quads: bool,
-    rep: &mut RepairReport,
-) {
-    let loops = boundary_loops(faces);
-    rep.boundary_loops = loops.len();
-    if loops.is_empty() {
-        return;
-    }
+) -> Vec<Hole> {
     // Component of each loop (by its first vertex) and component sizes.
     let comp_of_face = components(pos.len(), faces);
     let mut comp_of_vertex = vec![u32::MAX; pos.len()];
@@ -748,39 +756,74 @@ fn fill_holes(
             b.grow(pos[v as usize]);
         }
     }
-    let length = |lp: &[u32], pos: &[DVec3]| -> f64 {
+    let length = |lp: &[u32]| -> f64 {
         (0..lp.len())
             .map(|k| (pos[lp[(k + 1) % lp.len()] as usize] - pos[lp[k] as usize]).length())
             .sum()
-    };
-    let diameter = |lp: &[u32], pos: &[DVec3]| -> f64 {
-        Aabb::from_points(&lp.iter().map(|&v| pos[v as usize]).collect::<Vec<_>>()).diagonal()
     };
     // Longest loop per component.
     let mut longest: std::collections::BTreeMap<u32, (f64, usize)> = Default::default();
     for (i, lp) in loops.iter().enumerate() {
         let c = comp_of_vertex[lp[0] as usize];
-        let l = length(lp, pos);
+        let l = length(lp);
         let e = longest.entry(c).or_insert((l, i));
         if l > e.0 {
             *e = (l, i);
         }
     }
+    loops
+        .iter()
+        .enumerate()
+        .map(|(i, lp)| {
+            let c = comp_of_vertex[lp[0] as usize];
+            let d = Aabb::from_points(&lp.iter().map(|&v| pos[v as usize]).collect::<Vec<_>>())
+                .diagonal();
+            if longest.get(&c).map(|x| x.1) == Some(i) {
+                let size = comp_box.get(&c).map_or(0.0, |b| b.diagonal());
+                if d >= opts.outer_boundary_fraction * size {
+                    return Hole::OuterBoundary;
+                }
+            }
+            if lp.len() > opts.max_hole_edges || d > opts.max_hole_diameter * diag {
+                Hole::TooLarge
+            } else {
+                Hole::Fill
+            }
+        })
+        .collect()
+}
+
+fn fill_holes(
+    pos: &mut Vec<DVec3>,
+    faces: &mut Vec<Vec<u32>>,
+    opts: &RepairOptions,
+    diag: f64,
+    quads: bool,
+    rep: &mut RepairReport,
+) {
+    let mut loops = boundary_loops(faces);
+    let mut decisions = hole_decisions(pos, faces, &loops, opts, diag);
+    if quads {
+        rep.odd_holes_evened = even_out_odd_holes(pos, faces, &loops, &decisions);
+        if rep.odd_holes_evened > 0 {
+            loops = boundary_loops(faces);
+            decisions = hole_decisions(pos, faces, &loops, opts, diag);
+        }
+    }
+    rep.boundary_loops = loops.len();
     let mut edges: std::collections::HashSet<(u32, u32)> =
         edge_table(faces).iter().map(|x| (x.0, x.1)).collect();
-    for (i, lp) in loops.iter().enumerate() {
-        let c = comp_of_vertex[lp[0] as usize];
-        let d = diameter(lp, pos);
-        if longest.get(&c).map(|x| x.1) == Some(i) {
-            let size = comp_box.get(&c).map_or(0.0, |b| b.diagonal());
-            if d >= opts.outer_boundary_fraction * size {
+    for (lp, decision) in loops.iter().zip(decisions) {
+        match decision {
+            Hole::OuterBoundary => {
                 rep.outer_boundaries_kept += 1;
                 continue;
             }
-        }
-        if lp.len() > opts.max_hole_edges || d > opts.max_hole_diameter * diag {
-            rep.holes_too_large += 1;
-            continue;
+            Hole::TooLarge => {
+                rep.holes_too_large += 1;
+                continue;
+            }
+            Hole::Fill => {}
         }
         let (nf0, nv0) = (faces.len(), pos.len());
         for part in unpinch(pos, faces, &mut edges, lp.clone()) {
@@ -791,6 +834,178 @@ fn fill_holes(
         }
         rep.patch_faces += faces.len() - nf0;
         rep.patch_vertices += pos.len() - nv0;
+    }
+}
+
+/// Longest quad strip [`even_out_odd_holes`] walks.
+const MAX_STRIP: usize = 20_000;
+
+/// Makes the odd holes of a pure quad mesh even, so that they get all-quad patches: a quad patch
+/// of a loop has an even number of boundary edges, so an odd hole needs one more vertex on its
+/// loop, and that vertex must not leave a five-sided face behind. From each odd hole to be
+/// filled, the shortest strip of quads (entered at a loop edge, left by the opposite edge, on
+/// to the next quad) that ends on another odd hole to be filled — or else on a loop kept open
+/// (an outer boundary, a hole too large) — is split lengthwise: a vertex in the middle of every
+/// edge it crosses, each of its quads cut in two. Both ends' loops gain one vertex; every face
+/// stays a quad. (Odd holes come in pairs, with an odd outer boundary, in a quad mesh: the
+/// boundary edges of all its loops add up to an even number.) Returns the holes made even.
+fn even_out_odd_holes(
+    pos: &mut Vec<DVec3>,
+    faces: &mut Vec<Vec<u32>>,
+    loops: &[Vec<u32>],
+    decisions: &[Hole],
+) -> usize {
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut odd: Vec<bool> = loops
+        .iter()
+        .zip(decisions)
+        .map(|(lp, d)| lp.len() % 2 == 1 && *d == Hole::Fill)
+        .collect();
+    if !odd.contains(&true) {
+        return 0;
+    }
+    let mut loop_of_edge: std::collections::HashMap<(u32, u32), usize> = Default::default();
+    for (i, lp) in loops.iter().enumerate() {
+        for k in 0..lp.len() {
+            loop_of_edge.insert(key(lp[k], lp[(k + 1) % lp.len()]), i);
+        }
+    }
+    // Faces by edge, kept up to date as strips are split.
+    let mut edge_faces: EdgeFaces = Default::default();
+    for f in 0..faces.len() {
+        index_face(&mut edge_faces, faces, f as u32, true);
+    }
+    let mut evened = 0;
+    for i in 0..loops.len() {
+        if !odd[i] {
+            continue;
+        }
+        let lp = &loops[i];
+        // (rank: 0 to an odd hole, 1 to a loop kept open; length; strip; far loop)
+        let mut best: Option<(u8, usize, Strip, usize)> = None;
+        for k in 0..lp.len() {
+            let start = key(lp[k], lp[(k + 1) % lp.len()]);
+            let Some(found) = walk_strip(faces, &edge_faces, start) else {
+                continue;
+            };
+            let (strip, end) = found;
+            let Some(&j) = loop_of_edge.get(&end) else {
+                continue;
+            };
+            let rank = if j == i {
+                continue;
+            } else if odd[j] {
+                0
+            } else if decisions[j] != Hole::Fill {
+                1
+            } else {
+                continue;
+            };
+            if best
+                .as_ref()
+                .is_none_or(|b| (rank, strip.len()) < (b.0, b.1))
+            {
+                best = Some((rank, strip.len(), strip, j));
+            }
+        }
+        let Some((_, _, strip, j)) = best else {
+            continue;
+        };
+        split_strip(pos, faces, &mut edge_faces, &strip);
+        odd[i] = false;
+        evened += 1;
+        if odd[j] {
+            odd[j] = false;
+            evened += 1;
+        }
+    }
+    evened
+}
+
+/// A strip of quads: each with the corner where it is entered (its entering edge runs from
+/// that corner to the next).
+type Strip = Vec<(u32, usize)>;
+
+/// The faces of every edge.
+type EdgeFaces = std::collections::HashMap<(u32, u32), Vec<u32>>;
+
+/// Adds face `f`'s edges to `edge_faces`, or takes them out.
+fn index_face(edge_faces: &mut EdgeFaces, faces: &[Vec<u32>], f: u32, add: bool) {
+    let q = &faces[f as usize];
+    for k in 0..q.len() {
+        let (a, b) = (q[k], q[(k + 1) % q.len()]);
+        let around = edge_faces.entry((a.min(b), a.max(b))).or_default();
+        if add {
+            around.push(f);
+        } else {
+            around.retain(|&x| x != f);
+        }
+    }
+}
+
+/// The quads of the strip entered at boundary edge `start` (each with the corner where it is
+/// entered) and the boundary edge it leaves by; `None` when it meets a face that is not a quad,
+/// passes a quad twice or runs past [`MAX_STRIP`].
+fn walk_strip(
+    faces: &[Vec<u32>],
+    edge_faces: &EdgeFaces,
+    start: (u32, u32),
+) -> Option<(Strip, (u32, u32))> {
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut strip = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    let mut edge = start;
+    let mut from = u32::MAX;
+    loop {
+        let around = edge_faces.get(&edge)?;
+        let next = around
+            .iter()
+            .copied()
+            .filter(|&f| f != from)
+            .collect::<Vec<_>>();
+        match next.as_slice() {
+            [] => return (!strip.is_empty()).then_some((strip, edge)),
+            [f] => {
+                let q = &faces[*f as usize];
+                if q.len() != 4 || !seen.insert(*f) || strip.len() >= MAX_STRIP {
+                    return None;
+                }
+                let at = (0..4).find(|&c| key(q[c], q[(c + 1) % 4]) == edge)?;
+                strip.push((*f, at));
+                edge = key(q[(at + 2) % 4], q[(at + 3) % 4]);
+                from = *f;
+            }
+            _ => return None,
+        }
+    }
+}
+
+/// Splits a strip of quads lengthwise (see [`even_out_odd_holes`]): quad `[x0, x1, x2, x3]`
+/// entered by edge x0 x1 becomes `[x0, m, m', x3]` and `[m, x1, x2, m']`, `m` and `m'` the
+/// middles of the edges it is entered and left by, shared with the quads before and after.
+fn split_strip(
+    pos: &mut Vec<DVec3>,
+    faces: &mut Vec<Vec<u32>>,
+    edge_faces: &mut EdgeFaces,
+    strip: &[(u32, usize)],
+) {
+    let middle = |pos: &mut Vec<DVec3>, a: u32, b: u32| {
+        pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
+        pos.len() as u32 - 1
+    };
+    let (f0, c0) = strip[0];
+    let q0 = &faces[f0 as usize];
+    let mut m_in = middle(pos, q0[c0], q0[(c0 + 1) % 4]);
+    for &(f, c) in strip {
+        let q = faces[f as usize].clone();
+        let x = [0, 1, 2, 3].map(|k| q[(c + k) % 4]);
+        let m_out = middle(pos, x[2], x[3]);
+        index_face(edge_faces, faces, f, false);
+        faces[f as usize] = vec![x[0], m_in, m_out, x[3]];
+        faces.push(vec![m_in, x[1], x[2], m_out]);
+        index_face(edge_faces, faces, f, true);
+        index_face(edge_faces, faces, faces.len() as u32 - 1, true);
+        m_in = m_out;
     }
 }
 
@@ -843,9 +1058,8 @@ fn unpinch(
 /// loop (see [`fill_one`]): a small loop is closed by a ladder of quads straight across it; a
 /// larger one (or one whose ladders would repeat a mesh edge or make a bad quad) first takes
 /// rings of quads inward, each offset by about one loop edge into the patch, and the ladder
-/// closes the innermost ring. An even loop gets only quads; an odd one ends its ladder in one
-/// triangle (no all-quad patch of an odd loop exists without splitting an edge of the mesh
-/// around it). Every patch face must be convex-cornered against the triangle patch's normal
+/// closes the innermost ring. An even loop gets only quads; an odd one (one that
+/// [`even_out_odd_holes`] could not pair) ends its ladder in one triangle. Every patch face must be convex-cornered against the triangle patch's normal
 /// (shell solvers reject a corner whose Jacobian is not positive); where no layout is, the
 /// triangle patch is used instead. Returns whether quads were used.
 fn fill_quads(

@@ -171,6 +171,44 @@ fn holes_in_a_quad_mesh_get_quad_patches() {
 }
 
 #[test]
+fn odd_holes_in_a_quad_mesh_get_quad_patches() {
+    // A row of seven quads removed from the torus and the strip of five in its middle closed
+    // by merging its two rails: what is left is a pure quad mesh with two holes of three edges.
+    let m = quad_torus(48, 16);
+    let nv = 16;
+    let id = |i: u32, j: u32| i * nv + j;
+    let gone: Vec<usize> = (2..=8).map(|i| id(i, 5) as usize).collect();
+    let merged = |v: u32| {
+        let (i, j) = (v / nv, v % nv);
+        if j == 6 && (3..=8).contains(&i) {
+            id(i, 5)
+        } else {
+            v
+        }
+    };
+    let faces: Vec<Vec<u32>> = faces_without(&m, &gone)
+        .into_iter()
+        .map(|f| f.into_iter().map(merged).collect())
+        .collect();
+    let holed = rebuild(&m, &faces);
+    let s = mesh_stats(&holed).unwrap();
+    assert_eq!(s.boundary_edges, 6, "two holes of three edges");
+    assert!(holed.faces.iter().all(|f| f.len() == 4));
+    let (out, rep) = repair(&holed, &RepairOptions::default()).unwrap();
+    assert_eq!(rep.odd_holes_evened, 2, "{rep:?}");
+    assert_eq!(rep.holes_filled, 2);
+    assert_clean(&out);
+    let s = mesh_stats(&out).unwrap();
+    assert_eq!((s.boundary_edges, s.genus), (0, Some(1)));
+    assert!(out.faces.iter().all(|f| f.len() == 4), "all quads");
+    // The only strip from one hole to the other runs once around the torus (41 quads), each
+    // cut in two. A hole's new vertex is a straight corner of its loop, so the patch is a
+    // ring of four quads around one.
+    assert_eq!(out.face_count(), holed.face_count() + 41 + rep.patch_faces);
+    assert_eq!(rep.patch_faces, 10, "{rep:?}");
+}
+
+#[test]
 fn small_faces_are_not_degenerate() {
     // A 1 mm cube beside a 5 m torus: its faces' area, 1e-6 m², is 2·10⁴ times the bound for
     // a degenerate face (1e-12 of the diagonal squared), though (2·area)² is under it.

@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("Repair", 5)
+        NodeSpec::new("Repair", 6)
             .name("Repair mesh")
             .category("Mesh")
             .doc("Welds near-coincident vertices, removes degenerate and duplicate faces, splits non-manifold edges and vertices, orients consistently (outward when closed), removes self-intersecting faces, drops small components and fills holes up to a size with fair patches (quads in a quad mesh), keeping the outer boundary of open scans such as façades. Reports what it found and fixed.")
@@ -38,7 +38,7 @@ pub fn node() -> Arc<dyn NodeType> {
                     "non_manifold_faces_removed": r.non_manifold_faces_removed, "split_vertices": r.split_vertices, "self_intersections": r.self_intersections,
                     "twisted_quads": r.twisted_quads, "intersecting_faces_removed": r.intersecting_faces_removed, "flipped_faces": r.flipped_faces,
                     "small_components": r.small_components, "holes_filled": r.holes_filled, "holes_too_large": r.holes_too_large,
-                    "outer_boundaries_kept": r.outer_boundaries_kept,
+                    "outer_boundaries_kept": r.outer_boundaries_kept, "odd_holes_evened": r.odd_holes_evened,
                 }),
             );
             if r.holes_too_large > 0 {
