@@ -357,6 +357,59 @@ fn open_sheet_stays_a_disc_with_its_corners() {
     }
 }
 
+#[test]
+fn a_hole_in_a_sheet_gives_each_of_its_corners_two_quads() {
+    // The hole's corners are wide, 270° of the sheet around each: one quad spanning such a
+    // corner has a reflex corner there, folded whatever the smoothing does.
+    let full = sheet(24);
+    let tris: Vec<[u32; 3]> = full
+        .faces
+        .iter()
+        .filter(|f| {
+            let c = f.iter().map(|&v| full.positions[v as usize]).sum::<DVec3>() / 3.0;
+            c.x.abs().max(c.y.abs()) > 0.25
+        })
+        .map(|f| [f[0], f[1], f[2]])
+        .collect();
+    let m = Mesh::from_triangles(full.positions.clone(), &tris);
+    assert_eq!(stats(&m).boundary_loops, 2);
+    for subdivisions in [1, 2] {
+        for target in [400, 700, 1000] {
+            let o = QuadRemeshOptions {
+                subdivisions,
+                ..opts(target)
+            };
+            let (out, rep) = quad_remesh(&m, &o).expect("remesh");
+            check_sound(&m, &out, target, FACE_COUNT_TOLERANCE);
+            assert_eq!(
+                rep.folded_faces, 0,
+                "s={subdivisions}, {target} faces: {rep:?}"
+            );
+            for c in [(-0.25, -0.25), (0.25, -0.25), (0.25, 0.25), (-0.25, 0.25)] {
+                let c = DVec3::new(c.0, c.1, 0.0);
+                let v = out
+                    .positions
+                    .iter()
+                    .position(|p| p.distance(c) < 1e-12)
+                    .unwrap_or_else(|| {
+                        panic!(
+                            "s={subdivisions}, {target}: corner {c} lost, nearest {:?}",
+                            out.positions
+                                .iter()
+                                .map(|p| p.distance(c))
+                                .fold(f64::MAX, f64::min)
+                        )
+                    }) as u32;
+                let around = out.faces.iter().filter(|f| f.contains(&v)).count();
+                assert!(
+                    around >= 2,
+                    "s={subdivisions}, {target} faces: corner {c} in {around} face"
+                );
+            }
+        }
+    }
+}
+
 fn boundary_vertices(m: &Mesh) -> Vec<usize> {
     let mut e: Vec<(u32, u32)> = Vec::new();
     for f in m.faces.iter() {

@@ -651,7 +651,13 @@ fn relax_polys(poly: &mut Poly, surface: &Surface<'_>, iterations: usize) {
             let mut bad = Vec::new();
             for f in poly.faces.iter() {
                 let (o, m) = (newell(&old, f), newell(&poly.pos, f));
-                if m.dot(o) <= 0.1 * m.length() * o.length() {
+                // A quad that a move turned into a dart (a corner turning against its own
+                // normal) is undone too: at a wide boundary corner, which stays where it is,
+                // the smooth neighbours drift until the quad there folds, and untangling then
+                // moved the corner itself (a sheet's square hole lost two of its corners).
+                if m.dot(o) <= 0.1 * m.length() * o.length()
+                    || is_dart(&poly.pos, f, m) && !is_dart(&old, f, o)
+                {
                     bad.extend_from_slice(f);
                 }
             }
@@ -663,6 +669,18 @@ fn relax_polys(poly: &mut Poly, surface: &Surface<'_>, iterations: usize) {
             }
         }
     }
+}
+
+/// Whether quad `f` has a corner that turns against its normal `n` (not positive Jacobian).
+fn is_dart(pos: &[DVec3], f: &[u32], n: DVec3) -> bool {
+    let k = f.len();
+    k == 4
+        && (0..k).any(|i| {
+            let p = pos[f[i] as usize];
+            let next = pos[f[(i + 1) % k] as usize] - p;
+            let prev = pos[f[(i + k - 1) % k] as usize] - p;
+            next.cross(prev).dot(n) <= 0.0
+        })
 }
 
 /// Area-weighted normal of the input within `r` of `c`, over the triangles facing the same

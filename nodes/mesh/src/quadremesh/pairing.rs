@@ -76,6 +76,27 @@ fn quad_score(p: [DVec3; 4], field: &OrientationField, ids: [u32; 4]) -> Option<
     Some(0.6 * align + 0.4 * (1.0 - corner))
 }
 
+/// Widest corner a quad may have between two feature edges, as its cosine (150°).
+const WIDE_FEATURE_CORNER_COS: f64 = -0.866;
+
+/// Whether the quad has a corner between two of its sides that are both feature edges and
+/// turn by more than [`WIDE_FEATURE_CORNER_COS`] there. Such a corner stays where it is (a
+/// corner vertex, or features sliding along their lines), so relaxation cannot open it, and
+/// after the splits one quad would span the whole wide angle of the boundary or crease, where
+/// any bend of the line makes it fold (the bunny's holes: two folds, cleared only by two more
+/// whole runs). Left unpaired, its triangles give the corner two faces.
+fn spans_a_wide_feature_corner(p: &[DVec3; 4], ids: &[u32; 4], feat: &HashSet<(u32, u32)>) -> bool {
+    (0..4).any(|i| {
+        let (prev, next) = ((i + 3) % 4, (i + 1) % 4);
+        feat.contains(&key(ids[prev], ids[i]))
+            && feat.contains(&key(ids[i], ids[next]))
+            && (p[prev] - p[i])
+                .normalize_or_zero()
+                .dot((p[next] - p[i]).normalize_or_zero())
+                < WIDE_FEATURE_CORNER_COS
+    })
+}
+
 /// Pairs the triangles of a manifold, consistently oriented mesh.
 pub(crate) fn pair_triangles(
     pos: &[DVec3],
@@ -115,7 +136,11 @@ pub(crate) fn pair_triangles(
             continue;
         }
         let quad = [b, c, a, d];
-        if let Some(score) = quad_score([pb, pc, pa, pd], field, quad) {
+        let qp = [pb, pc, pa, pd];
+        if spans_a_wide_feature_corner(&qp, &quad, feat) {
+            continue;
+        }
+        if let Some(score) = quad_score(qp, field, quad) {
             cands.push(Candidate {
                 f1: f1.min(f2),
                 f2: f1.max(f2),
@@ -228,5 +253,31 @@ pub(crate) fn pair_triangles(
     Paired {
         quads,
         tris: out_tris,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_quad_spanning_a_wide_feature_corner_is_refused() {
+        // Corner 0 lies between two feature sides: at 90° it is fine, at 160° it is not.
+        let feat: HashSet<(u32, u32)> = [key(3, 0), key(0, 1)].into_iter().collect();
+        let ids = [0, 1, 2, 3];
+        let at = |deg: f64| {
+            let a = deg.to_radians();
+            [
+                DVec3::ZERO,
+                DVec3::X,
+                DVec3::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * a.sin().max(0.5), 0.0),
+                DVec3::new(a.cos(), a.sin(), 0.0),
+            ]
+        };
+        assert!(!spans_a_wide_feature_corner(&at(90.0), &ids, &feat));
+        assert!(spans_a_wide_feature_corner(&at(160.0), &ids, &feat));
+        // Without both sides on features the corner may be wide.
+        let one: HashSet<(u32, u32)> = [key(0, 1)].into_iter().collect();
+        assert!(!spans_a_wide_feature_corner(&at(160.0), &ids, &one));
     }
 }
