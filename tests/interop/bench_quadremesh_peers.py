@@ -10,7 +10,10 @@ Our remesher runs once per `--subdivisions` value (default both 1 and 2: one spl
 layout, or two from a layout paired at a quarter of the density, which leaves fewer singular
 vertices); each is compared with Instant Meshes on its own.
 
-Usage: .venv/bin/python tests/interop/bench_quadremesh_peers.py [--faces N] [--only NAME] [--subdivisions 1,2]
+Both tools keep creases sharper than `--crease` degrees (default 45, our node's default; 180
+keeps none, which is Instant Meshes' own default).
+
+Usage: .venv/bin/python tests/interop/bench_quadremesh_peers.py [--faces N] [--only NAME] [--subdivisions 1,2] [--crease DEG]
 """
 
 import argparse
@@ -153,23 +156,32 @@ def write_obj(path, v, f):
         fh.write("".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f))
 
 
-def run_im(vin, fin, faces, tmp):
+def run_im(vin, fin, faces, tmp, crease):
     """Instant Meshes through its file interface, which keeps the quads (the array interface
-    returns them triangulated). The time includes its OBJ read and write."""
+    returns them triangulated). The time includes its OBJ read and write. Creases sharper than
+    `crease` degrees are kept, as ours are (180 or more: none)."""
     import pyinstantmeshes as pim
 
     src, dst = Path(tmp) / "in.obj", Path(tmp) / "im.obj"
     write_obj(src, vin, fin)
     t = time.perf_counter()
-    pim.remesh_file(str(src), str(dst), target_face_count=faces, pure_quad=True, deterministic=True)
+    pim.remesh_file(
+        str(src),
+        str(dst),
+        target_face_count=faces,
+        pure_quad=True,
+        deterministic=True,
+        crease_angle=crease if crease < 180 else -1.0,
+    )
     secs = time.perf_counter() - t
     v, f = read_obj_polys(dst)
     return v, f, secs
 
 
-def run_ours(cli, path, faces, tmp, subdivisions):
+def run_ours(cli, path, faces, tmp, subdivisions, crease):
     out = Path(tmp) / "ours.obj"
     cmd = [str(cli), str(path), str(out), "--faces", str(faces), "--subdivisions", str(subdivisions)]
+    cmd += ["--crease", str(crease)]
     r = subprocess.run(cmd, capture_output=True, text=True, check=True)
     # Our time is the remesh alone, measured inside the binary.
     rep = json.loads(r.stdout.strip().splitlines()[-1])
@@ -182,6 +194,12 @@ def main():
     ap.add_argument("--faces", type=int, default=10000)
     ap.add_argument("--only", default=None)
     ap.add_argument("--subdivisions", default="1,2", help="comma-separated QuadRemesh subdivisions to run")
+    ap.add_argument(
+        "--crease",
+        type=float,
+        default=45.0,
+        help="crease angle in degrees for both tools (our default; 180 keeps none, Instant Meshes' default)",
+    )
     a = ap.parse_args()
     if not DATA.exists():
         print("skipped: ../shared/data not present")
@@ -210,12 +228,12 @@ def main():
             rows = {}
             target_faces = a.faces
             if have_im:
-                v, f, secs = run_im(vin, fin, a.faces, tmp)
+                v, f, secs = run_im(vin, fin, a.faces, tmp, a.crease)
                 rows["instant-meshes"] = (v, f, secs)
                 target_faces = len(f)
             ours = [f"montedoro s={k}" for k in a.subdivisions.split(",")]
             for tool in ours:
-                rows[tool] = run_ours(cli, path, target_faces, tmp, tool.split("=")[1])
+                rows[tool] = run_ours(cli, path, target_faces, tmp, tool.split("=")[1], a.crease)
             stats = {}
             for tool, (v, f, secs) in rows.items():
                 t = topology(f, len(v))

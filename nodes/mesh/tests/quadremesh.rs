@@ -590,6 +590,33 @@ fn armadillo_two_splits_leave_no_fold() {
 }
 
 /// Largest distance from an input vertex to the output surface, and the output's mean side.
+#[test]
+fn chinese_dragon_two_splits_meet_the_count() {
+    // Between two scales known to give too many and too few faces, rescaling alone drifted:
+    // each round at the coarser scale collapsed vertices that the finer one never split back
+    // (0.94 of the target, then down to 0.84 over sixteen rounds).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/meshes/cgal_ChineseDragon-10kv.off");
+    if !path.exists() {
+        eprintln!("skipped: ../shared/data not present");
+        return;
+    }
+    let m = montedoro_geom::io::read_mesh(&path).expect("read");
+    let o = QuadRemeshOptions {
+        target_faces: 39_002,
+        subdivisions: 2,
+        crease_angle_deg: 180.0,
+        ..Default::default()
+    };
+    let (out, rep) = quad_remesh(&m, &o).expect("remesh");
+    let off = (rep.faces as f64 / 39_002.0 - 1.0).abs();
+    assert!(off <= FACE_COUNT_TOLERANCE, "{} faces: {rep:?}", rep.faces);
+    let s = stats(&out);
+    assert_eq!((s.non_manifold_edges, s.non_manifold_vertices), (0, 0));
+    assert!(s.is_consistently_oriented);
+    assert_eq!(rep.quad_share, 1.0);
+}
+
 fn missed_by(input: &Mesh, out: &Mesh) -> (f64, f64) {
     let bvh = TriangleBvh::new(out);
     let worst = input

@@ -66,6 +66,13 @@ pub const FACE_COUNT_TOLERANCE: f64 = 0.01;
 /// vertices directly instead of only rescaling the size.
 const DIRECT_COUNT_RANGE: f64 = 0.05;
 
+/// [`DIRECT_COUNT_RANGE`] once scales giving too many and too few faces are both known. The
+/// working mesh remembers its rounds: a remesh leaves edges between 0.8 and 4/3 of the size
+/// alone, so a scale that gave too many faces gives too few after a round at a coarser scale
+/// has collapsed vertices, and rescaling alone drifted (the dragon at 39k quads, two splits:
+/// 0.94, 0.93, … 0.84 of the target over sixteen rounds, between two known scales).
+const BRACKETED_DIRECT_RANGE: f64 = 0.25;
+
 /// A working mesh under this many vertices (a coarse two-split layout of a small target) barely
 /// answers a size change: the remesh leaves edges between 0.8 and 4/3 of the size alone, so its
 /// count sticks or jumps. There the count is set directly from further off the target.
@@ -1015,7 +1022,11 @@ pub fn quad_remesh(
         };
         let next = quad_remesh_once(mesh, &turned)?;
         tries += 1 + next.1.fold_retries;
-        if next.1.folded_faces < best.1.folded_faces {
+        // Fewer folds, at a count no further from the target (or within the tolerance).
+        let off = |r: &QuadRemeshReport| (r.faces as f64 / opts.target_faces as f64 - 1.0).abs();
+        if next.1.folded_faces < best.1.folded_faces
+            && off(&next.1) <= off(&best.1).max(FACE_COUNT_TOLERANCE)
+        {
             best = next;
         }
     }
@@ -1184,6 +1195,8 @@ fn quad_remesh_once(
         // added or removed directly (the sizes follow below, so a later full round agrees).
         let direct = if (work_vertices as usize) < TINY_WORK {
             TINY_DIRECT_RANGE
+        } else if too_many.is_some() && too_few.is_some() {
+            BRACKETED_DIRECT_RANGE
         } else {
             DIRECT_COUNT_RANGE
         };
