@@ -547,15 +547,24 @@ fn bad_inputs_are_errors() {
     ));
 }
 
-#[test]
-fn fertility_genus_four() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/statues/fertility.off");
+/// A real scan from `../shared/data` (path below it), or `None` with a note when the data is
+/// not there.
+fn shared_mesh(rel: &str) -> Option<Mesh> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
     if !path.exists() {
         eprintln!("skipped: ../shared/data not present");
-        return;
+        return None;
     }
-    let m = montedoro_geom::io::read_mesh(&path).expect("read");
+    Some(montedoro_geom::io::read_mesh(&path).expect("read"))
+}
+
+#[test]
+fn fertility_genus_four() {
+    let Some(m) = shared_mesh("statues/fertility.off") else {
+        return;
+    };
     let (out, rep) = quad_remesh(&m, &opts(8000)).expect("remesh");
     assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     let s = check_sound(&m, &out, 8000, FACE_COUNT_TOLERANCE);
@@ -570,13 +579,9 @@ fn fertility_genus_four() {
 fn armadillo_two_splits_leave_no_fold() {
     // Squashed quads bent over the rim of its thin ear folded 51 faces before the fold
     // collapses; smoothing alone could not unfold them.
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/meshes/armadillo_libigl.obj");
-    if !path.exists() {
-        eprintln!("skipped: ../shared/data not present");
+    let Some(m) = shared_mesh("meshes/armadillo_libigl.obj") else {
         return;
-    }
-    let m = montedoro_geom::io::read_mesh(&path).expect("read");
+    };
     let o = QuadRemeshOptions {
         target_faces: 40_000,
         subdivisions: 2,
@@ -595,13 +600,9 @@ fn chinese_dragon_two_splits_meet_the_count() {
     // Between two scales known to give too many and too few faces, rescaling alone drifted:
     // each round at the coarser scale collapsed vertices that the finer one never split back
     // (0.94 of the target, then down to 0.84 over sixteen rounds).
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/meshes/cgal_ChineseDragon-10kv.off");
-    if !path.exists() {
-        eprintln!("skipped: ../shared/data not present");
+    let Some(m) = shared_mesh("meshes/cgal_ChineseDragon-10kv.off") else {
         return;
-    }
-    let m = montedoro_geom::io::read_mesh(&path).expect("read");
+    };
     let o = QuadRemeshOptions {
         target_faces: 39_002,
         subdivisions: 2,
