@@ -728,6 +728,11 @@ fn boundary_loops(faces: &[Vec<u32>]) -> Vec<Vec<u32>> {
     loops
 }
 
+/// An undirected edge as (smaller, larger) vertex.
+fn key(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
 /// What happens to a boundary loop.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Hole {
@@ -855,7 +860,6 @@ fn even_out_odd_holes(
     loops: &[Vec<u32>],
     decisions: &[Hole],
 ) -> usize {
-    let key = |a: u32, b: u32| (a.min(b), a.max(b));
     let mut odd: Vec<bool> = loops
         .iter()
         .zip(decisions)
@@ -934,7 +938,7 @@ fn index_face(edge_faces: &mut EdgeFaces, faces: &[Vec<u32>], f: u32, add: bool)
     let q = &faces[f as usize];
     for k in 0..q.len() {
         let (a, b) = (q[k], q[(k + 1) % q.len()]);
-        let around = edge_faces.entry((a.min(b), a.max(b))).or_default();
+        let around = edge_faces.entry(key(a, b)).or_default();
         if add {
             around.push(f);
         } else {
@@ -951,7 +955,6 @@ fn walk_strip(
     edge_faces: &EdgeFaces,
     start: (u32, u32),
 ) -> Option<(Strip, (u32, u32))> {
-    let key = |a: u32, b: u32| (a.min(b), a.max(b));
     let mut strip = Vec::new();
     let mut seen = std::collections::HashSet::new();
     let mut edge = start;
@@ -1031,7 +1034,6 @@ fn unpinch(
         return if n >= 3 { vec![lp] } else { Vec::new() };
     };
     let (keep, gone) = (lp[a], lp[b]);
-    let key = |x: u32, y: u32| (x.min(y), x.max(y));
     for f in faces.iter_mut().filter(|f| f.contains(&gone)) {
         for k in 0..f.len() {
             let (x, y) = (f[k], f[(k + 1) % f.len()]);
@@ -1069,7 +1071,6 @@ fn fill_quads(
     edges: &mut std::collections::HashSet<(u32, u32)>,
 ) -> bool {
     let n = lp.len();
-    let key = |a: u32, b: u32| (a.min(b), a.max(b));
     let reference = triangle_patch(pos, lp, edges);
     if reference.faces.is_empty() {
         return false;
@@ -1203,7 +1204,7 @@ fn finish_patch(
     for f in &patch {
         for k in 0..f.len() {
             let (a, b) = (f[k], f[(k + 1) % f.len()]);
-            edges.insert((a.min(b), a.max(b)));
+            edges.insert(key(a, b));
         }
     }
     faces.extend(patch);
@@ -1218,7 +1219,6 @@ fn triangle_patch(
     edges: &mut std::collections::HashSet<(u32, u32)>,
 ) -> Mesh {
     let nv = pos.len();
-    let key = |a: u32, b: u32| (a.min(b), a.max(b));
     let mut tris: Vec<Vec<u32>> = Vec::new();
     fill_one(pos, &mut tris, lp, edges);
     let n = lp.len();
@@ -1266,7 +1266,6 @@ fn fill_one(
     let n = lp.len();
     let p: Vec<DVec3> = lp.iter().map(|&v| pos[v as usize]).collect();
     let mut tris: Vec<[u32; 3]> = Vec::new();
-    let key = |a: u32, b: u32| (a.min(b), a.max(b));
     // Minimum-area triangulation; diagonals that already exist as mesh edges are forbidden.
     let dp = if n <= 200 {
         let area = |i: usize, j: usize, k: usize| tri_normal(p[i], p[j], p[k]).length();

@@ -730,18 +730,9 @@ fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
         .fold(0.0, f64::max);
     let n = newell(&poly.pos, f);
     let ns = surface_normal_near(bvh, c, r);
-    let k = f.len();
-    let bad_corner = k == 4
-        && (0..k).any(|i| {
-            let p = poly.pos[f[i] as usize];
-            let next = poly.pos[f[(i + 1) % k] as usize] - p;
-            let prev = poly.pos[f[(i + k - 1) % k] as usize] - p;
-            // Against the surface, and against the quad's own normal: at a crease the
-            // surface normal is the mean of both sides and misses a dart there.
-            let j = next.cross(prev);
-            j.dot(ns) <= 0.0 || j.dot(n) <= 0.0
-        });
-    n.dot(ns) <= 0.0 || bad_corner
+    // Against the surface, and against the quad's own normal: at a crease the surface normal
+    // is the mean of both sides and misses a dart there.
+    n.dot(ns) <= 0.0 || is_dart(&poly.pos, f, ns) || is_dart(&poly.pos, f, n)
 }
 
 /// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
