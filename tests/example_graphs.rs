@@ -1,6 +1,7 @@
 //! The shipped pipelines end to end: graph in, report out. The church graph yields one IFC
 //! element per church part with C2M per element, and changing the slice spacing re-runs only
-//! Slice and what depends on it; the statue graph writes STEP, IFC and FEM files.
+//! Slice and what depends on it; the statue graph writes STEP, IFC and FEM files; the
+//! decimation study's levels are sound pure quad meshes.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails loudly on bad data by design
 
 use montedoro_engine::{Engine, Override, RunOptions, RunReport, Status, load_str};
@@ -116,6 +117,50 @@ fn statue_graph_writes_step_ifc_and_fem() {
             .unwrap();
         assert!(mean < 0.003, "{id}: mean |d| {mean}");
     }
+}
+
+#[test]
+fn decimation_study_levels_are_sound_pure_quads_close_to_the_survey() {
+    let dir = tempfile::tempdir().unwrap();
+    let engine = Engine::new(montedoro_nodes::registry(), None);
+    let r = run("decimation_study.ron", dir.path(), &engine, &[]);
+    assert!(r.ok(), "{}", r.one_line());
+    let table = std::fs::read_to_string(dir.path().join("out/decimation_study.md")).unwrap();
+    assert_eq!(
+        table.lines().count(),
+        6,
+        "header, rule and four levels:\n{table}"
+    );
+    // QuadRemesh and Decimate hand Repair sound pure quad meshes (a squashed quad once came
+    // out at 70 %), and Repair keeps them pure quad, its fills included.
+    for (level, id) in [
+        ("quads", "repaired_100"),
+        ("quads_70", "repaired_70"),
+        ("quads_30", "repaired_30"),
+    ] {
+        let fixed = &r.node(id).unwrap().metrics["repair"];
+        for kind in [
+            "degenerate_faces",
+            "duplicate_faces",
+            "non_manifold_edges",
+            "split_vertices",
+            "flipped_faces",
+        ] {
+            assert_eq!(fixed[kind].as_u64(), Some(0), "{level}: {kind} in {fixed}");
+        }
+        for node in [level, id] {
+            let q = &r.node(node).unwrap().outputs[0].summary;
+            assert_eq!(q["faces"], q["quads"], "{node}: pure quads {q}");
+        }
+    }
+    // Each level stays close to the survey (noise σ = 1 mm), the coarser the farther.
+    let mean = |id: &str| {
+        r.node(id).unwrap().metrics["c2m"]["unsigned"]["mean"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(mean("c2m_100") < 0.002 && mean("c2m_70") < 0.0025 && mean("c2m_30") < 0.003);
+    assert!(mean("c2m_100") <= mean("c2m_70") && mean("c2m_70") <= mean("c2m_30"));
 }
 
 #[test]

@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("QuadRemesh", 10)
+        NodeSpec::new("QuadRemesh", 11)
             .name("Quad remesh")
             .category("Mesh")
             .doc("Remeshes into quads aligned to principal curvature and sharp creases, at a target face count, with adaptive density like Rhino's adaptive size (0 = uniform, 100 = small quads where curvature is high). Closed stays closed; open boundaries and creases are kept; deterministic.")
@@ -17,7 +17,7 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::int("faces", 10_000, 6, 10_000_000, "Target face count, met within 1 %; parts thinner than about two quads get smaller quads so they stay round, which can raise the count. Default 10 000."))
             .param(ParamSpec::float("adaptive", 0.0, 0.0, 100.0, "Adaptive size 0–100: 0 = uniform quads, 100 = strongly smaller quads where curvature is high. Default 0."))
             .param(ParamSpec::bool("pure_quad", true, "Only quads (true, default); false allows a few triangles (quad-dominant)."))
-            .param(ParamSpec::float("crease_angle", 40.0, 0.0, 180.0, "Dihedral angle in degrees above which an edge is a sharp crease to keep. Default 40."))
+            .param(ParamSpec::float("crease_angle", 45.0, 0.0, 180.0, "Dihedral angle in degrees above which an edge is a sharp crease to keep; crease lines shorter than about six quads (twelve with 2 subdivisions) are scan noise and are not kept. Default 45."))
             .param(ParamSpec::int("subdivisions", 1, 1, 3, "Splits of the paired layout in pure-quad output: 1 (default) follows fine detail closest; 2 pairs at a quarter of the density and splits twice, leaving about a third of the singular vertices (far fewer NURBS patches in ToNURBS `patches`)."))
             .output("mesh", MESH, "The quad mesh."),
         |ctx, i, p| {

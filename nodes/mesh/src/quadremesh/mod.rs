@@ -81,6 +81,15 @@ const TINY_WORK: usize = 500;
 /// [`DIRECT_COUNT_RANGE`] for a working mesh under [`TINY_WORK`] vertices.
 const TINY_DIRECT_RANGE: f64 = 0.5;
 
+/// Shortest crease chain kept, in working edge lengths (at one split about twice as many
+/// output edges, at two splits four times). A shorter chain of sharp edges on a scan is noise
+/// of the surface or of an earlier decimation: it cannot carry a line of quad edges, it only
+/// pins vertices, and every pinned end is a singular vertex. Peer bench at 40k quads, creases
+/// at 45° for both tools, two splits, valence-4 share: at 2 working edges Max Planck 98.59 %
+/// and the dragon 96.52 % (Instant Meshes 98.82 and 97.02); at 3, 98.89 and 97.46, and their
+/// max distances 4.28e-3 → 9.25e-4 and 7.84e-3 → 2.65e-3 of the diagonal.
+pub const MIN_CREASE_CHAIN: f64 = 3.0;
+
 /// Options of [`quad_remesh`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuadRemeshOptions {
@@ -719,6 +728,10 @@ fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
         .collect()
 }
 
+/// Area below which a face counts as squashed flat, as a share of the square of its radius
+/// (a square's area is 2 r²).
+const FLAT_FACE: f64 = 1e-6;
+
 /// Whether face `fi` opposes the surface under it or has a corner whose Jacobian is not
 /// positive (see [`folded_faces`]).
 fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
@@ -729,6 +742,11 @@ fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
         .map(|&v| poly.pos[v as usize].distance(c))
         .fold(0.0, f64::max);
     let n = newell(&poly.pos, f);
+    // A face squashed flat (all its corners on one crease line, where feature vertices slide)
+    // has no normal to test: it counts as folded. Newell's vector is twice the area.
+    if n.length() <= FLAT_FACE * r * r {
+        return true;
+    }
     let ns = surface_normal_near(bvh, c, r);
     // Against the surface, and against the quad's own normal: at a crease the surface normal
     // is the mean of both sides and misses a dart there.
@@ -1078,7 +1096,7 @@ fn quad_remesh_once(
     } else {
         (4.0 * stats.area / (3f64.sqrt() * n_work)).sqrt()
     };
-    let (feat, boundary) = features(&inp, opts.crease_angle_deg, 2.0 * base);
+    let (feat, boundary) = features(&inp, opts.crease_angle_deg, MIN_CREASE_CHAIN * base);
     let feature_edges = feat.len();
     let mut on_feature = vec![false; inp.pos.len()];
     for &(a, b) in &feat {
