@@ -6,14 +6,16 @@ output vertices to the input and the symmetric max (Hausdorff) distance, both in
 precision (MeshLab's Hausdorff filter) as a fraction of the input's bbox diagonal, boundary edges,
 non-manifold edges and vertices, orientation, and time. Prints one table with both tools.
 
-Our remesher runs once per `--subdivisions` value (default both 1 and 2: one split of the paired
-layout, or two from a layout paired at a quarter of the density, which leaves fewer singular
-vertices); each is compared with Instant Meshes on its own.
+Our remesher runs once per `--subdivisions` value (default 0 and 1: 0 is our default, which
+chooses the splits by the target (two at Instant Meshes' 40k quads: a layout paired at a quarter
+of the density and split twice, which leaves fewer singular vertices); 1 is one split of the
+paired layout, which follows fine detail closest); each is compared with Instant Meshes on its
+own.
 
 Both tools keep creases sharper than `--crease` degrees (default 45, our node's default; 180
 keeps none, which is Instant Meshes' own default).
 
-Usage: .venv/bin/python tests/interop/bench_quadremesh_peers.py [--faces N] [--only NAME] [--subdivisions 1,2] [--crease DEG]
+Usage: .venv/bin/python tests/interop/bench_quadremesh_peers.py [--faces N] [--only NAME] [--subdivisions 0,1] [--crease DEG]
 """
 
 import argparse
@@ -193,7 +195,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--faces", type=int, default=10000)
     ap.add_argument("--only", default=None)
-    ap.add_argument("--subdivisions", default="1,2", help="comma-separated QuadRemesh subdivisions to run")
+    ap.add_argument("--subdivisions", default="0,1", help="comma-separated QuadRemesh subdivisions to run (0: chosen by the target, our default)")
     ap.add_argument(
         "--crease",
         type=float,

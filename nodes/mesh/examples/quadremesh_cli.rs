@@ -30,7 +30,7 @@ fn main() -> ExitCode {
                 i += 1;
             }
             "--subdivisions" => {
-                opts.subdivisions = val.parse().unwrap_or(1);
+                opts.subdivisions = val.parse().unwrap_or(0);
                 i += 1;
             }
             "--valence-passes" => {

@@ -11,7 +11,7 @@ use montedoro_geom::rng::Rng;
 use montedoro_geom::spatial::TriangleBvh;
 use montedoro_geom::synthetic::shapes::{box_mesh, torus, uv_sphere};
 use montedoro_mesh::quadremesh::{
-    FACE_COUNT_TOLERANCE, QuadRemeshError, QuadRemeshOptions, quad_remesh,
+    FACE_COUNT_TOLERANCE, QuadRemeshError, QuadRemeshOptions, auto_subdivisions, quad_remesh,
 };
 use proptest::prelude::*;
 use std::path::Path;
@@ -174,6 +174,31 @@ fn two_subdivisions_leave_fewer_singular_vertices() {
     }
     let again = quad_remesh(&m, &two_opts).expect("remesh").0;
     assert_eq!(encode_mesh(&two), encode_mesh(&again));
+}
+
+#[test]
+fn the_default_splits_follow_the_target() {
+    // Small targets keep one split (the layout must follow the shape); large ones split more.
+    let o = |target_faces, pure_quad| QuadRemeshOptions {
+        target_faces,
+        pure_quad,
+        ..Default::default()
+    };
+    assert_eq!(o(1, true).subdivisions, 0, "automatic by default");
+    let auto: Vec<u32> = [6, 10_000, 32_000, 40_000, 130_000, 140_000, 1_000_000]
+        .map(|t| auto_subdivisions(&o(t, true)))
+        .to_vec();
+    assert_eq!(auto, [1, 1, 1, 2, 2, 3, 3]);
+    assert_eq!(
+        auto_subdivisions(&o(1_000_000, false)),
+        1,
+        "quad dominant: no split"
+    );
+    // A default run at a large target uses two splits and keeps the torus sound.
+    let m = torus(DVec3::ZERO, 2.0, 0.7, 192, 80);
+    let (out, rep) = quad_remesh(&m, &opts(40_000)).expect("remesh");
+    assert_eq!(rep.subdivisions, 2);
+    check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);
 }
 
 #[test]

@@ -19,7 +19,7 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::choice("boundary", &["weighted", "locked"], "weighted", "Open boundaries: `weighted` (kept by heavy quadrics) or `locked` (never moved). Default weighted."))
             .param(ParamSpec::float("feature_angle", 0.0, 0.0, 180.0, "Dihedral angle in degrees above which edges are sharp features to preserve; 0 (default) for none."))
             .param(ParamSpec::float("max_normal_angle", 60.0, 1.0, 180.0, "Largest rotation of a face normal a collapse may cause, degrees. Default 60."))
-            .param(ParamSpec::int("subdivisions", 1, 1, 3, "Pure quad meshes only (they are re-meshed into quads at the target): the QuadRemesh `subdivisions` of the new layout. Default 1."))
+            .param(ParamSpec::int("subdivisions", 0, 0, 3, "Pure quad meshes only (they are re-meshed into quads at the target): the QuadRemesh `subdivisions` of the new layout. Default 0 (chosen by the target, as in QuadRemesh)."))
             .output("mesh", MESH, "The decimated mesh."),
         |ctx, i, p| {
             let mesh = &i.get::<MeshValue>("mesh")?.0;

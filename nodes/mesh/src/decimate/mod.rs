@@ -76,7 +76,7 @@ pub struct DecimateOptions {
     /// surviving vertex keeps its own). Default true.
     pub preserve_attributes: bool,
     /// Pure quad input only: the [`crate::quadremesh::QuadRemeshOptions::subdivisions`] of the
-    /// quad layout it is re-meshed into. Default 1.
+    /// quad layout it is re-meshed into. Default 0 (chosen by the target).
     pub quad_subdivisions: u32,
 }
 
@@ -91,7 +91,7 @@ impl Default for DecimateOptions {
             min_quality: 0.05,
             area_weighted: false,
             preserve_attributes: true,
-            quad_subdivisions: 1,
+            quad_subdivisions: 0,
         }
     }
 }

@@ -25,7 +25,8 @@
 //!    output is 100 % quads; otherwise the paired mesh is the quad-dominant output. With
 //!    `subdivisions: 2` the pairing runs at a quarter of that density and the split is done
 //!    twice (projected and relaxed in between): splits add no singular vertex, so the output
-//!    has about a third of them, in a coarser layout. The working
+//!    has about a third of them, in a coarser layout (`subdivisions: 0`, the default, picks
+//!    by the target: [`auto_subdivisions`]). The working
 //!    density is recalibrated until the final count is within [`FACE_COUNT_TOLERANCE`] of the
 //!    target (the closest of at most six rounds is kept; thin-part caps hold, so a target too
 //!    small for the thin parts gives more faces).
@@ -118,9 +119,10 @@ pub struct QuadRemeshOptions {
     /// Seed of the field's initial direction where nothing else fixes it. Default 0.
     pub seed: u64,
     /// Catmull–Clark-style splits of the paired quad layout for pure-quad output, 1 to
-    /// [`MAX_SUBDIVISIONS`]. Default 1. With 2, the layout is paired at a quarter of the density
-    /// and split twice: about a third of the singular vertices (fewer, larger NURBS patches in
-    /// ToNURBS), at the price of quads that follow fine detail less closely.
+    /// [`MAX_SUBDIVISIONS`], or 0 (default) to choose by the target ([`auto_subdivisions`]).
+    /// With 2, the layout is paired at a quarter of the density and split twice: about a third
+    /// of the singular vertices (fewer, larger NURBS patches in ToNURBS), at the price of quads
+    /// that follow fine detail less closely.
     pub subdivisions: u32,
 }
 
@@ -140,7 +142,7 @@ impl Default for QuadRemeshOptions {
             valence_passes: 4,
             lattice_remesh: true,
             seed: 0,
-            subdivisions: 1,
+            subdivisions: 0,
         }
     }
 }
@@ -1012,6 +1014,9 @@ pub fn quad_remesh(
     mesh: &Mesh,
     opts: &QuadRemeshOptions,
 ) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
+    if opts.subdivisions == 0 {
+        return quad_remesh_auto(mesh, opts);
+    }
     let mut best = quad_remesh_once(mesh, opts)?;
     // Folds left on a small working mesh: whole runs again with the field turned by the next
     // seeds, which take other calibration paths and so other working meshes (smoothing the
@@ -1041,6 +1046,41 @@ pub fn quad_remesh(
     }
     best.1.fold_retries = tries;
     Ok(best)
+}
+
+/// [`QuadRemeshOptions::subdivisions`] 0: the most splits whose layout keeps
+/// [`MIN_LAYOUT_TRIANGLES`]. (Trying one split fewer where the layout left folds was measured
+/// too: on the dragon and Max Planck at 40k quads it doubled the time and kept the folds.)
+fn quad_remesh_auto(
+    mesh: &Mesh,
+    opts: &QuadRemeshOptions,
+) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
+    let levels = QuadRemeshOptions {
+        subdivisions: auto_subdivisions(opts),
+        ..opts.clone()
+    };
+    quad_remesh(mesh, &levels)
+}
+
+/// Layout triangles that the automatic choice of splits keeps at least: two splits from about
+/// 33k faces, three from about 131k. Measured: at 1.2k layout triangles (the peer bench's 40k
+/// quads with three splits) the dragon's thin parts folded (154 faces) and Max Planck came out
+/// 1.8× farther off than with two; at 3k (the 1M-triangle statue at 100k quads, three splits)
+/// the max distance was 1.2× Instant Meshes' (1.00e-3 against 8.23e-4 of the diagonal; 6.09e-4
+/// with two); at 4.9k (40k quads, two splits) all five bench scans stay closer than Instant
+/// Meshes with a higher valence-4 share.
+pub const MIN_LAYOUT_TRIANGLES: f64 = 4000.0;
+
+/// The splits [`QuadRemeshOptions::subdivisions`] 0 stands for (see [`MIN_LAYOUT_TRIANGLES`]).
+pub fn auto_subdivisions(opts: &QuadRemeshOptions) -> u32 {
+    let mut levels = 1;
+    while opts.pure_quad
+        && levels < MAX_SUBDIVISIONS
+        && opts.target_faces as f64 / (2.05 * 4f64.powi(levels as i32)) >= MIN_LAYOUT_TRIANGLES
+    {
+        levels += 1;
+    }
+    levels
 }
 
 /// One run of [`quad_remesh`] (with its own retried layouts).
