@@ -7,12 +7,15 @@ use montedoro_geom::codec::encode_mesh;
 use montedoro_geom::ops::mesh_stats::mesh_stats;
 use montedoro_geom::rng::Rng;
 use montedoro_geom::synthetic::shapes::{torus, uv_sphere};
-use montedoro_geom::{DVec3, Faces, Mesh};
+use montedoro_geom::{DVec3, Mesh};
 use montedoro_mesh::decimate::{
     BoundaryMode, DecimateError, DecimateOptions, Target, count_boundary_edges, count_foldovers,
     decimate,
 };
 use proptest::prelude::*;
+
+mod common;
+use common::shuffled;
 use std::path::Path;
 
 /// Height field on an `nx × ny` grid with random heights (an open surface with one boundary).
@@ -60,42 +63,6 @@ fn noisy_sphere(seg: u32, rings: u32, amp: f64, seed: u64) -> Mesh {
         *p += d * amp * rng.range(-1.0, 1.0);
     }
     m
-}
-
-/// Same mesh with vertices permuted, faces permuted and each face's corners rotated.
-fn shuffled(m: &Mesh, seed: u64) -> Mesh {
-    let mut rng = Rng::new(seed);
-    let n = m.positions.len();
-    let mut perm: Vec<u32> = (0..n as u32).collect();
-    for i in (1..n).rev() {
-        perm.swap(i, rng.below(i as u64 + 1) as usize);
-    }
-    let mut positions = vec![DVec3::ZERO; n];
-    for (old, &new) in perm.iter().enumerate() {
-        positions[new as usize] = m.positions[old];
-    }
-    let mut faces: Vec<Vec<u32>> = m
-        .faces
-        .iter()
-        .map(|f| {
-            let k = rng.below(f.len() as u64) as usize;
-            (0..f.len())
-                .map(|i| perm[f[(i + k) % f.len()] as usize])
-                .collect()
-        })
-        .collect();
-    for i in (1..faces.len()).rev() {
-        faces.swap(i, rng.below(i as u64 + 1) as usize);
-    }
-    let mut out = Faces::new();
-    for f in &faces {
-        out.push(f);
-    }
-    Mesh {
-        positions,
-        faces: out,
-        ..Default::default()
-    }
 }
 
 /// Every soundness property we promise, for one run.

@@ -1,6 +1,6 @@
 //! Quad remeshing: topology guarantees (closed, manifold, oriented, same genus, boundaries and
 //! creases kept), face-count targets, quad shares, adaptive density, errors and byte-identical
-//! output across runs and thread counts, on reference shapes, random perturbations and a real
+//! output across runs, thread counts and input orders, on reference shapes, random perturbations and a real
 //! genus-4 scan.
 
 use glam::DVec3;
@@ -14,6 +14,9 @@ use montedoro_mesh::quadremesh::{
     FACE_COUNT_TOLERANCE, QuadRemeshError, QuadRemeshOptions, auto_subdivisions, quad_remesh,
 };
 use proptest::prelude::*;
+
+mod common;
+use common::shuffled;
 use std::path::Path;
 
 fn opts(target: usize) -> QuadRemeshOptions {
@@ -598,6 +601,10 @@ fn fertility_genus_four() {
     assert!(rep.valence4_share > 0.88, "{}", rep.valence4_share);
     let again = quad_remesh(&m, &opts(8000)).expect("remesh").0;
     assert_eq!(encode_mesh(&out), encode_mesh(&again));
+    let shuffled = quad_remesh(&shuffled(&m, 11), &opts(8000))
+        .expect("remesh")
+        .0;
+    assert_eq!(encode_mesh(&out), encode_mesh(&shuffled), "input order");
 }
 
 #[test]
@@ -715,6 +722,9 @@ proptest! {
         let o = QuadRemeshOptions { target_faces: target, adaptive, pure_quad: pure, seed, ..Default::default() };
         let (out, rep) = quad_remesh(&m, &o).expect("remesh");
         check_sound(&m, &out, target, FACE_COUNT_TOLERANCE);
+        // Vertices, faces and corners in another order: the same bytes.
+        let (again, _) = quad_remesh(&shuffled(&m, seed ^ 5), &o).expect("remesh");
+        prop_assert!(encode_mesh(&out) == encode_mesh(&again), "input order changed the output");
         if pure {
             prop_assert_eq!(rep.quad_share, 1.0);
         } else {

@@ -2,6 +2,7 @@
 //! fins) and on the real holed bunny and the open Sceaux façade.
 #![allow(clippy::unwrap_used)] // A failing unwrap is a failing test.
 
+use montedoro_geom::codec::encode_mesh;
 use montedoro_geom::ops::mesh_stats::mesh_stats;
 use montedoro_geom::rng::Rng;
 use montedoro_geom::spatial::TriangleBvh;
@@ -9,6 +10,9 @@ use montedoro_geom::synthetic::shapes::uv_sphere;
 use montedoro_geom::{DVec3, Faces, Mesh};
 use montedoro_mesh::repair::{RepairOptions, repair};
 use proptest::prelude::*;
+
+mod common;
+use common::shuffled;
 use std::path::Path;
 
 fn rebuild(m: &Mesh, faces: &[Vec<u32>]) -> Mesh {
@@ -57,8 +61,12 @@ proptest! {
         let i = rng.below(faces.len() as u64) as usize;
         let dup = faces[i].clone();
         faces.push(dup);
-        let (out, rep) = repair(&rebuild(&m, &faces), &RepairOptions::default()).unwrap();
+        let damaged = rebuild(&m, &faces);
+        let (out, rep) = repair(&damaged, &RepairOptions::default()).unwrap();
         assert_clean(&out);
+        // Vertices, faces and corners in another order: the same bytes.
+        let (again, _) = repair(&shuffled(&damaged, seed ^ 3), &RepairOptions::default()).unwrap();
+        prop_assert!(encode_mesh(&out) == encode_mesh(&again), "input order changed the output");
         let s = mesh_stats(&out).unwrap();
         prop_assert!(s.is_closed, "{:?}", rep);
         prop_assert!(s.volume > 0.0);

@@ -1009,8 +1009,19 @@ pub const SMALL_INPUT: usize = 100_000;
 /// Most folded faces for which [`FOLD_RETRIES`] applies.
 pub const FOLD_RETRY_MAX: usize = 8;
 
-/// Remeshes `mesh` into a (pure or dominant) quad mesh; see the module docs.
+/// Remeshes `mesh` into a (pure or dominant) quad mesh; see the module docs. The input is
+/// first brought to canonical vertex and face order, so the output does not depend on the
+/// order of the input's vertices, faces or face corners (before, shuffling fertility's
+/// vertices and faces gave 9,970 faces instead of 10,050 and another layout).
 pub fn quad_remesh(
+    mesh: &Mesh,
+    opts: &QuadRemeshOptions,
+) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
+    remesh(&crate::topology::canonicalize(mesh).mesh, opts)
+}
+
+/// [`quad_remesh`] of a mesh in canonical order.
+fn remesh(
     mesh: &Mesh,
     opts: &QuadRemeshOptions,
 ) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
@@ -1059,7 +1070,7 @@ fn quad_remesh_auto(
         subdivisions: auto_subdivisions(opts),
         ..opts.clone()
     };
-    quad_remesh(mesh, &levels)
+    remesh(mesh, &levels)
 }
 
 /// Layout triangles that the automatic choice of splits keeps at least: two splits from about
@@ -1312,7 +1323,7 @@ fn quad_remesh_once(
             subdivisions: levels - 1,
             ..opts.clone()
         };
-        return quad_remesh(mesh, &fewer);
+        return remesh(mesh, &fewer);
     }
     let surface = Surface {
         bvh: &bvh,
