@@ -755,6 +755,50 @@ fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
     n.dot(ns) <= 0.0 || is_dart(&poly.pos, f, ns) || is_dart(&poly.pos, f, n)
 }
 
+/// Puts back onto the surface the smooth vertices left farther from it than half their shortest
+/// edge: projections and relaxation steps that would flip a face are undone, so in a fold a
+/// vertex can stay off the surface (on the dragon at 40k quads, one vertex 1.5 quads off, 8e-3
+/// of the diagonal, the max distance, with 6.7e-4 the next). A vertex moves to its closest
+/// surface point where that folds no more of its faces than before. Returns the vertices moved.
+fn pull_strays(poly: &mut Poly, bvh: &TriangleBvh) -> usize {
+    let faces_of = poly.faces_of();
+    let stray: Vec<(usize, DVec3)> = (0..poly.pos.len())
+        .into_par_iter()
+        .filter(|&v| poly.class[v] == SMOOTH && !faces_of[v].is_empty())
+        .filter_map(|v| {
+            let p = poly.pos[v];
+            let q = bvh.closest(p)?.point;
+            let shortest = faces_of[v]
+                .iter()
+                .flat_map(|&f| {
+                    let f = poly.faces.face(f as usize);
+                    let i = f.iter().position(|&w| w as usize == v).unwrap_or(0);
+                    [f[(i + 1) % f.len()], f[(i + f.len() - 1) % f.len()]]
+                })
+                .map(|w| poly.pos[w as usize].distance(p))
+                .fold(f64::INFINITY, f64::min);
+            (p.distance(q) > 0.5 * shortest).then_some((v, q))
+        })
+        .collect();
+    let mut moved = 0;
+    for (v, q) in stray {
+        let folded = |poly: &Poly| {
+            faces_of[v]
+                .iter()
+                .filter(|&&f| face_folded(poly, bvh, f as usize))
+                .count()
+        };
+        let before = folded(poly);
+        let p = std::mem::replace(&mut poly.pos[v], q);
+        if folded(poly) > before {
+            poly.pos[v] = p;
+        } else {
+            moved += 1;
+        }
+    }
+    moved
+}
+
 /// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
 /// opposes the surface, a few rounds at most. Returns the faces still folded.
 fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
@@ -1375,6 +1419,9 @@ fn quad_remesh_once(
         }
         // Tips and rims thinner than a quad that the faces cut off get a vertex.
         let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
+        if pull_strays(&mut poly, surface.bvh) > 0 {
+            bad = folded_faces(&poly, surface.bvh);
+        }
         times.relax += t4.elapsed().as_secs_f64();
         (poly, bad, snapped)
     };
