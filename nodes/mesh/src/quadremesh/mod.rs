@@ -88,7 +88,11 @@ const TINY_DIRECT_RANGE: f64 = 0.5;
 /// pins vertices, and every pinned end is a singular vertex. Peer bench at 40k quads, creases
 /// at 45° for both tools, two splits, valence-4 share: at 2 working edges Max Planck 98.59 %
 /// and the dragon 96.52 % (Instant Meshes 98.82 and 97.02); at 3, 98.89 and 97.46, and their
-/// max distances 4.28e-3 → 9.25e-4 and 7.84e-3 → 2.65e-3 of the diagonal.
+/// max distances 4.28e-3 → 9.25e-4 and 7.84e-3 → 2.65e-3 of the diagonal. A network is also
+/// dropped where it has more corners (ends, junctions, turns sharper than the crease angle)
+/// than working edges along it: on the decimated Max Planck the kept chains zigzagged and made
+/// 31 pinned corners; without them (inputs in canonical order) Max Planck 98.75 → 98.89 %, the
+/// bunny 98.58 → 98.75 % and 3.9 → 1.3 s, the dragon 97.28 → 98.33 %.
 pub const MIN_CREASE_CHAIN: f64 = 3.0;
 
 /// Options of [`quad_remesh`].
@@ -353,9 +357,33 @@ fn features(inp: &Input, crease_deg: f64, min_chain: f64) -> (HashSet<(u32, u32)
         let r = find(&mut parent, a);
         *length.entry(r).or_insert(0.0) += inp.pos[a as usize].distance(inp.pos[b as usize]);
     }
+    // Corners of each network: ends, junctions and turns sharper than the crease angle. A
+    // network with more corners than working edges along it zigzags: noise, not a line.
+    let mut line: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &(a, b) in &creases {
+        line.entry(a).or_default().push(b);
+        line.entry(b).or_default().push(a);
+    }
+    let mut corners: HashMap<u32, f64> = HashMap::new();
+    for (&v, nb) in &line {
+        let p = inp.pos[v as usize];
+        let corner = match nb.as_slice() {
+            [a, b] => {
+                let d0 = (inp.pos[*a as usize] - p).normalize_or_zero();
+                let d1 = (p - inp.pos[*b as usize]).normalize_or_zero();
+                d0.dot(d1) < cos_t
+            }
+            _ => true,
+        };
+        if corner {
+            *corners.entry(find(&mut parent, v)).or_insert(0.0) += 1.0;
+        }
+    }
+    let base = min_chain / MIN_CREASE_CHAIN;
     for &(a, b) in &creases {
         let r = find(&mut parent, a);
-        if length.get(&r).copied().unwrap_or(0.0) >= min_chain {
+        let len = length.get(&r).copied().unwrap_or(0.0);
+        if len >= min_chain && corners.get(&r).copied().unwrap_or(0.0) * base <= len {
             feat.insert(key(a, b));
         }
     }
@@ -756,11 +784,11 @@ fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
 }
 
 /// Puts back onto the surface the smooth vertices left farther from it than half their shortest
-/// edge: projections and relaxation steps that would flip a face are undone, so in a fold a
-/// vertex can stay off the surface (on the dragon at 40k quads, one vertex 1.5 quads off, 8e-3
+/// edge: projections and relaxation steps that would flip a face are undone, and the snap's
+/// own pull only moves where no face folds, so in a fold a vertex can stay off the surface (on the dragon at 40k quads, one vertex 1.5 quads off, 8e-3
 /// of the diagonal, the max distance, with 6.7e-4 the next). A vertex moves to its closest
 /// surface point where that folds no more of its faces than before. Returns the vertices moved.
-fn pull_strays(poly: &mut Poly, bvh: &TriangleBvh) -> usize {
+fn land_strays(poly: &mut Poly, bvh: &TriangleBvh) -> usize {
     let faces_of = poly.faces_of();
     let stray: Vec<(usize, DVec3)> = (0..poly.pos.len())
         .into_par_iter()
@@ -1419,7 +1447,7 @@ fn quad_remesh_once(
         }
         // Tips and rims thinner than a quad that the faces cut off get a vertex.
         let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
-        if pull_strays(&mut poly, surface.bvh) > 0 {
+        if land_strays(&mut poly, surface.bvh) > 0 {
             bad = folded_faces(&poly, surface.bvh);
         }
         times.relax += t4.elapsed().as_secs_f64();
@@ -1631,5 +1659,64 @@ fn summarize(
         snapped_vertices: 0,
         self_intersecting_faces: 0,
         times,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A roof of 20 segments along a ridge, straight or zigzagging by `zig` a step between
+    /// straight eaves: slopes of about 56°, so every ridge edge is a crease.
+    fn roof(zig: f64) -> (Input, Vec<(u32, u32)>) {
+        let (segments, w, k) = (20u32, 10.0, 1.5);
+        let mut pos = Vec::new();
+        for j in 0..=segments {
+            let x = if j % 2 == 1 { zig } else { -zig };
+            let y = j as f64;
+            pos.extend([
+                DVec3::new(-w, y, -w * k),
+                DVec3::new(x, y, 0.0),
+                DVec3::new(w, y, -w * k),
+            ]);
+        }
+        let (l, p, r) = (|j: u32| 3 * j, |j: u32| 3 * j + 1, |j: u32| 3 * j + 2);
+        let mut tris = Vec::new();
+        let mut ridge = Vec::new();
+        for j in 0..segments {
+            tris.extend([
+                [l(j), p(j + 1), l(j + 1)],
+                [l(j), p(j), p(j + 1)],
+                [p(j), r(j + 1), p(j + 1)],
+                [p(j), r(j), r(j + 1)],
+            ]);
+            ridge.push(key(p(j), p(j + 1)));
+        }
+        (Input { pos, tris }, ridge)
+    }
+
+    #[test]
+    fn a_straight_crease_is_kept_and_a_zigzag_one_is_noise() {
+        // Working edges of 4 steps: the straight ridge is 5 of them long with 2 ends; the
+        // zigzag one turns 62° at each of its 21 vertices, more corners than working edges.
+        let min_chain = MIN_CREASE_CHAIN * 4.0;
+        let (straight, ridge) = roof(0.0);
+        let (feat, _) = features(&straight, 45.0, min_chain);
+        assert!(
+            ridge.iter().all(|e| feat.contains(e)),
+            "straight ridge kept"
+        );
+        let (zigzag, ridge) = roof(0.3);
+        let (feat, _) = features(&zigzag, 45.0, min_chain);
+        assert!(
+            ridge.iter().all(|e| !feat.contains(e)),
+            "zigzag ridge dropped"
+        );
+        // The same zigzag at a working edge of one step is a line: 1.17 edges a corner.
+        let (feat, _) = features(&zigzag, 45.0, MIN_CREASE_CHAIN);
+        assert!(
+            ridge.iter().all(|e| feat.contains(e)),
+            "zigzag ridge at a fine scale kept"
+        );
     }
 }
