@@ -15,8 +15,7 @@ use montedoro_mesh::decimate::{
 use proptest::prelude::*;
 
 mod common;
-use common::shuffled;
-use std::path::Path;
+use common::{shared_mesh, shuffled};
 
 /// Height field on an `nx × ny` grid with random heights (an open surface with one boundary).
 fn grid(nx: u32, ny: u32, amp: f64, seed: u64) -> Mesh {
@@ -240,17 +239,6 @@ fn bad_input_is_an_error_and_empty_stays_empty() {
     assert_eq!(decimate(&m, &opts).unwrap().0.face_count(), m.face_count());
 }
 
-fn real(rel: &str) -> Option<Mesh> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
-        .join(rel);
-    if !p.exists() {
-        println!("skipped: ../shared/data not present");
-        return None;
-    }
-    Some(montedoro_geom::io::read_mesh(&p).expect("read"))
-}
-
 #[test]
 fn real_scans_decimate_soundly_and_order_independently() {
     for rel in [
@@ -258,7 +246,7 @@ fn real_scans_decimate_soundly_and_order_independently() {
         "buildings/sceaux_castle_mesh.ply",
         "meshes/cgal_ChineseDragon-10kv.off",
     ] {
-        let Some(m) = real(rel) else { return };
+        let Some(m) = shared_mesh(rel) else { return };
         for ratio in [0.7, 0.3] {
             let opts = DecimateOptions {
                 target: Target::Ratio(ratio),

@@ -16,8 +16,7 @@ use montedoro_mesh::quadremesh::{
 use proptest::prelude::*;
 
 mod common;
-use common::shuffled;
-use std::path::Path;
+use common::{shared_mesh, shuffled};
 
 fn opts(target: usize) -> QuadRemeshOptions {
     QuadRemeshOptions {
@@ -575,19 +574,6 @@ fn bad_inputs_are_errors() {
     ));
 }
 
-/// A real scan from `../shared/data` (path below it), or `None` with a note when the data is
-/// not there.
-fn shared_mesh(rel: &str) -> Option<Mesh> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
-        .join(rel);
-    if !path.exists() {
-        eprintln!("skipped: ../shared/data not present");
-        return None;
-    }
-    Some(montedoro_geom::io::read_mesh(&path).expect("read"))
-}
-
 #[test]
 fn fertility_genus_four() {
     let Some(m) = shared_mesh("statues/fertility.off") else {
@@ -626,7 +612,6 @@ fn armadillo_two_splits_leave_no_fold() {
     check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);
 }
 
-/// Largest distance from an input vertex to the output surface, and the output's mean side.
 #[test]
 fn chinese_dragon_two_splits_meet_the_count() {
     // Between two scales known to give too many and too few faces, rescaling alone drifted:
@@ -650,6 +635,7 @@ fn chinese_dragon_two_splits_meet_the_count() {
     assert_eq!(rep.quad_share, 1.0);
 }
 
+/// Largest distance from an input vertex to the output surface, and the output's mean side.
 fn missed_by(input: &Mesh, out: &Mesh) -> (f64, f64) {
     let bvh = TriangleBvh::new(out);
     let worst = input

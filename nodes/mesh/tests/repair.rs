@@ -12,8 +12,7 @@ use montedoro_mesh::repair::{RepairOptions, repair};
 use proptest::prelude::*;
 
 mod common;
-use common::shuffled;
-use std::path::Path;
+use common::{shared_mesh, shuffled};
 
 fn rebuild(m: &Mesh, faces: &[Vec<u32>]) -> Mesh {
     let mut f = Faces::new();
@@ -364,20 +363,9 @@ fn empty_stays_empty_and_nan_is_an_error() {
     );
 }
 
-fn real(rel: &str) -> Option<Mesh> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
-        .join(rel);
-    if !p.exists() {
-        println!("skipped: ../shared/data not present");
-        return None;
-    }
-    Some(montedoro_geom::io::read_mesh(&p).expect("read"))
-}
-
 #[test]
 fn holed_bunny_is_closed_manifold_and_close_to_the_input() {
-    let Some(m) = real("meshes/pymeshfix_StanfordBunny_holes.ply") else {
+    let Some(m) = shared_mesh("meshes/pymeshfix_StanfordBunny_holes.ply") else {
         return;
     };
     let before = mesh_stats(&m).unwrap();
@@ -411,7 +399,7 @@ fn holed_bunny_is_closed_manifold_and_close_to_the_input() {
 
 #[test]
 fn sceaux_facade_keeps_its_outer_boundary() {
-    let Some(m) = real("buildings/sceaux_castle_mesh_refine.ply") else {
+    let Some(m) = shared_mesh("buildings/sceaux_castle_mesh_refine.ply") else {
         return;
     };
     let before = mesh_stats(&m).unwrap();

@@ -17,8 +17,8 @@ pub fn node() -> Arc<dyn NodeType> {
             .param(ParamSpec::int("faces", 10_000, 6, 10_000_000, "Target face count, met within 1 %; parts thinner than about two quads get smaller quads so they stay round, which can raise the count. Default 10 000."))
             .param(ParamSpec::float("adaptive", 0.0, 0.0, 100.0, "Adaptive size 0–100: 0 = uniform quads, 100 = strongly smaller quads where curvature is high. Default 0."))
             .param(ParamSpec::bool("pure_quad", true, "Only quads (true, default); false allows a few triangles (quad-dominant)."))
-            .param(ParamSpec::float("crease_angle", 45.0, 0.0, 180.0, "Dihedral angle in degrees above which an edge is a sharp crease to keep; crease lines shorter than about six quads (twelve with 2 subdivisions) are scan noise and are not kept. Default 45."))
-            .param(ParamSpec::int("subdivisions", 0, 0, 3, "Splits of the paired layout in pure-quad output. 0 (default) chooses by the target: 1 below about 33 000 faces, 2 up to about 131 000, 3 above (one fewer where a coarser layout folds). 1 follows fine detail closest; each further split pairs at a quarter of the density, leaving about a third of the singular vertices (far fewer NURBS patches in ToNURBS `patches`)."))
+            .param(ParamSpec::float("crease_angle", 45.0, 0.0, 180.0, "Dihedral angle in degrees above which an edge is a sharp crease to keep; crease lines shorter than about six quads (twelve with 2 subdivisions), or zigzagging with more corners than working edges, are scan noise and are not kept. Default 45."))
+            .param(ParamSpec::int("subdivisions", 0, 0, 3, "Splits of the paired layout in pure-quad output. 0 (default) chooses by the target: 1 below about 33 000 faces, 2 up to about 131 000, 3 above (one fewer where thin parts would push the count past the target). 1 follows fine detail closest; each further split pairs at a quarter of the density, leaving about a third of the singular vertices (far fewer NURBS patches in ToNURBS `patches`)."))
             .output("mesh", MESH, "The quad mesh."),
         |ctx, i, p| {
             let opts = QuadRemeshOptions {

@@ -305,8 +305,9 @@ fn triangulate(mesh: &Mesh) -> Input {
     Input { pos, tris }
 }
 
-/// Boundary and long crease edges of the input.
-fn features(inp: &Input, crease_deg: f64, min_chain: f64) -> (HashSet<(u32, u32)>, Vec<bool>) {
+/// Boundary edges of the input, and its crease edges in networks that are lines at the working
+/// edge length `base` (see [`MIN_CREASE_CHAIN`]).
+fn features(inp: &Input, crease_deg: f64, base: f64) -> (HashSet<(u32, u32)>, Vec<bool>) {
     let mut half: Vec<(u32, u32, u32)> = Vec::with_capacity(inp.tris.len() * 3);
     for (f, t) in inp.tris.iter().enumerate() {
         for k in 0..3 {
@@ -336,7 +337,7 @@ fn features(inp: &Input, crease_deg: f64, min_chain: f64) -> (HashSet<(u32, u32)
             }
         }
     }
-    // Keep crease chains (connected through vertices) whose total length reaches `min_chain`.
+    // Crease networks: chains connected through vertices.
     let n = inp.pos.len();
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(p: &mut [u32], mut x: u32) -> u32 {
@@ -352,19 +353,17 @@ fn features(inp: &Input, crease_deg: f64, min_chain: f64) -> (HashSet<(u32, u32)
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
-    let mut length: HashMap<u32, f64> = HashMap::new();
-    for &(a, b) in &creases {
-        let r = find(&mut parent, a);
-        *length.entry(r).or_insert(0.0) += inp.pos[a as usize].distance(inp.pos[b as usize]);
-    }
-    // Corners of each network: ends, junctions and turns sharper than the crease angle. A
-    // network with more corners than working edges along it zigzags: noise, not a line.
+    // Per network: its length, and its corners (ends, junctions and turns sharper than the
+    // crease angle). A network with more corners than working edges along it zigzags: noise,
+    // not a line.
+    let mut network: HashMap<u32, (f64, f64)> = HashMap::new();
     let mut line: HashMap<u32, Vec<u32>> = HashMap::new();
     for &(a, b) in &creases {
+        let r = find(&mut parent, a);
+        network.entry(r).or_default().0 += inp.pos[a as usize].distance(inp.pos[b as usize]);
         line.entry(a).or_default().push(b);
         line.entry(b).or_default().push(a);
     }
-    let mut corners: HashMap<u32, f64> = HashMap::new();
     for (&v, nb) in &line {
         let p = inp.pos[v as usize];
         let corner = match nb.as_slice() {
@@ -376,14 +375,12 @@ fn features(inp: &Input, crease_deg: f64, min_chain: f64) -> (HashSet<(u32, u32)
             _ => true,
         };
         if corner {
-            *corners.entry(find(&mut parent, v)).or_insert(0.0) += 1.0;
+            network.entry(find(&mut parent, v)).or_default().1 += 1.0;
         }
     }
-    let base = min_chain / MIN_CREASE_CHAIN;
     for &(a, b) in &creases {
-        let r = find(&mut parent, a);
-        let len = length.get(&r).copied().unwrap_or(0.0);
-        if len >= min_chain && corners.get(&r).copied().unwrap_or(0.0) * base <= len {
+        let (len, corners) = network[&find(&mut parent, a)];
+        if len >= MIN_CREASE_CHAIN * base && corners * base <= len {
             feat.insert(key(a, b));
         }
     }
@@ -1098,7 +1095,11 @@ fn remesh(
     opts: &QuadRemeshOptions,
 ) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
     if opts.subdivisions == 0 {
-        return quad_remesh_auto(mesh, opts);
+        let chosen = QuadRemeshOptions {
+            subdivisions: auto_subdivisions(opts),
+            ..opts.clone()
+        };
+        return remesh(mesh, &chosen);
     }
     let mut best = quad_remesh_once(mesh, opts)?;
     // Folds left on a small working mesh: whole runs again with the field turned by the next
@@ -1131,20 +1132,6 @@ fn remesh(
     Ok(best)
 }
 
-/// [`QuadRemeshOptions::subdivisions`] 0: the most splits whose layout keeps
-/// [`MIN_LAYOUT_TRIANGLES`]. (Trying one split fewer where the layout left folds was measured
-/// too: on the dragon and Max Planck at 40k quads it doubled the time and kept the folds.)
-fn quad_remesh_auto(
-    mesh: &Mesh,
-    opts: &QuadRemeshOptions,
-) -> Result<(Mesh, QuadRemeshReport), QuadRemeshError> {
-    let levels = QuadRemeshOptions {
-        subdivisions: auto_subdivisions(opts),
-        ..opts.clone()
-    };
-    remesh(mesh, &levels)
-}
-
 /// Layout triangles that the automatic choice of splits keeps at least: two splits from about
 /// 33k faces, three from about 131k. Measured: at 1.2k layout triangles (the peer bench's 40k
 /// quads with three splits) the dragon's thin parts folded (154 faces) and Max Planck came out
@@ -1154,16 +1141,25 @@ fn quad_remesh_auto(
 /// Meshes with a higher valence-4 share.
 pub const MIN_LAYOUT_TRIANGLES: f64 = 4000.0;
 
-/// The splits [`QuadRemeshOptions::subdivisions`] 0 stands for (see [`MIN_LAYOUT_TRIANGLES`]).
+/// The splits [`QuadRemeshOptions::subdivisions`] 0 stands for: the most whose layout keeps
+/// [`MIN_LAYOUT_TRIANGLES`]. (Trying one split fewer where the layout left folds was measured
+/// too: on the dragon and Max Planck at 40k quads it doubled the time and kept the folds.)
 pub fn auto_subdivisions(opts: &QuadRemeshOptions) -> u32 {
+    let target = opts.target_faces as f64;
     let mut levels = 1;
     while opts.pure_quad
         && levels < MAX_SUBDIVISIONS
-        && opts.target_faces as f64 / (2.05 * 4f64.powi(levels as i32)) >= MIN_LAYOUT_TRIANGLES
+        && layout_triangles(target, levels + 1) >= MIN_LAYOUT_TRIANGLES
     {
         levels += 1;
     }
     levels
+}
+
+/// Working triangles of a pure quad layout for `target` faces after `levels` splits: about
+/// half a triangle per quad of the paired layout, which each split multiplies by 4.
+fn layout_triangles(target: f64, levels: u32) -> f64 {
+    target * (1.0 / (2.05 * 4f64.powi(levels as i32 - 1)))
 }
 
 /// One run of [`quad_remesh`] (with its own retried layouts).
@@ -1204,22 +1200,22 @@ fn quad_remesh_once(
         return Err(QuadRemeshError::ZeroArea);
     }
     let target = opts.target_faces as f64;
-    // Working triangles per output face: pure quad ≈ 1/2 per quad of the paired layout, which
-    // each split multiplies by 4; quad dominant ≈ 2 (plus the unpaired ones).
+    // Working triangles: pure quad, see `layout_triangles`; quad dominant ≈ 2 per output face
+    // (plus the unpaired ones).
     let levels = opts.subdivisions.clamp(1, MAX_SUBDIVISIONS);
-    let per_face = if opts.pure_quad {
-        1.0 / (2.05 * 4f64.powi(levels as i32 - 1))
+    let n_work = if opts.pure_quad {
+        layout_triangles(target, levels)
     } else {
-        1.98
-    };
-    let n_work = (target * per_face).max(4.0);
+        target * 1.98
+    }
+    .max(4.0);
     // Square lattice: two triangles per square of side L; equilateral: √3/4 L² per triangle.
     let base = if opts.lattice_remesh {
         (2.0 * stats.area / n_work).sqrt()
     } else {
         (4.0 * stats.area / (3f64.sqrt() * n_work)).sqrt()
     };
-    let (feat, boundary) = features(&inp, opts.crease_angle_deg, MIN_CREASE_CHAIN * base);
+    let (feat, boundary) = features(&inp, opts.crease_angle_deg, base);
     let feature_edges = feat.len();
     let mut on_feature = vec![false; inp.pos.len()];
     for &(a, b) in &feat {
@@ -1699,21 +1695,20 @@ mod tests {
     fn a_straight_crease_is_kept_and_a_zigzag_one_is_noise() {
         // Working edges of 4 steps: the straight ridge is 5 of them long with 2 ends; the
         // zigzag one turns 62° at each of its 21 vertices, more corners than working edges.
-        let min_chain = MIN_CREASE_CHAIN * 4.0;
         let (straight, ridge) = roof(0.0);
-        let (feat, _) = features(&straight, 45.0, min_chain);
+        let (feat, _) = features(&straight, 45.0, 4.0);
         assert!(
             ridge.iter().all(|e| feat.contains(e)),
             "straight ridge kept"
         );
         let (zigzag, ridge) = roof(0.3);
-        let (feat, _) = features(&zigzag, 45.0, min_chain);
+        let (feat, _) = features(&zigzag, 45.0, 4.0);
         assert!(
             ridge.iter().all(|e| !feat.contains(e)),
             "zigzag ridge dropped"
         );
         // The same zigzag at a working edge of one step is a line: 1.17 edges a corner.
-        let (feat, _) = features(&zigzag, 45.0, MIN_CREASE_CHAIN);
+        let (feat, _) = features(&zigzag, 45.0, 1.0);
         assert!(
             ridge.iter().all(|e| feat.contains(e)),
             "zigzag ridge at a fine scale kept"

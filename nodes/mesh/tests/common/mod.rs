@@ -2,6 +2,7 @@
 
 use montedoro_geom::rng::Rng;
 use montedoro_geom::{DVec3, Faces, Mesh};
+use std::path::Path;
 
 /// Same mesh with vertices permuted, faces permuted and each face's corners rotated.
 pub fn shuffled(m: &Mesh, seed: u64) -> Mesh {
@@ -37,4 +38,17 @@ pub fn shuffled(m: &Mesh, seed: u64) -> Mesh {
         faces: out,
         ..Default::default()
     }
+}
+
+/// A real scan from `../shared/data` (path below it), or `None` with a note when the data is
+/// not there (a fresh clone).
+pub fn shared_mesh(rel: &str) -> Option<Mesh> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
+    if !path.exists() {
+        eprintln!("skipped: ../shared/data not present");
+        return None;
+    }
+    Some(montedoro_geom::io::read_mesh(&path).expect("read"))
 }
