@@ -1,7 +1,8 @@
 """Peer benchmark for QuadRemesh: on the real meshes in ../shared/data, runs Instant Meshes
 (pyinstantmeshes, pure quad, deterministic) and then our quadremesh_cli example at the face count
 Instant Meshes produced, and measures both outputs with the same code: share of quads, share of
-valence-4 interior vertices, folded faces (normal against the input's), mean distance of the
+valence-4 interior vertices, folded faces (normal against the input's sheet there) and fold-overs
+(faces more than 150° from a neighbour), mean distance of the
 output vertices to the input and the symmetric max (Hausdorff) distance, both in double
 precision (MeshLab's Hausdorff filter) as a fraction of the input's bbox diagonal, boundary edges,
 non-manifold edges and vertices, orientation, and time. Prints one table with both tools.
@@ -144,15 +145,31 @@ def distances(vin, fin, vout, fout):
     # scene rounds at about 1e-7 of the diagonal, above our mean distance.
     mean_out, max_out = point_distances(vout, vin, fin, diag)
     _, max_in = point_distances(vin, vout, tris_out, diag)
-    # Folded faces: normal opposite to the input triangle closest to the face centre.
+    # Folded faces: normal opposite to the sheet of the input triangle closest to the face
+    # centre, the sheet's normal being the area-weighted normal of the triangles sharing a corner
+    # with it. (The scans fold over in places, the dragon in 176 triangles and Max Planck in 70:
+    # against such a sliver's own normal a face lying flat on the surface counts as folded.)
     centres = np.asarray([vout[f].mean(0) for f in fout], np.float32)
     tid = s_in.compute_closest_points(o3d.core.Tensor(centres))["primitive_ids"].numpy()
     fn_in = np.cross(vin[fin[:, 1]] - vin[fin[:, 0]], vin[fin[:, 2]] - vin[fin[:, 0]])
-    folded = 0
-    for f, t in zip(fout, tid):
-        p = vout[f]
-        n = sum(np.cross(p[k], p[(k + 1) % len(f)]) for k in range(len(f)))
-        folded += int(np.dot(n, fn_in[t]) <= 0)
+    at_vertex = np.zeros_like(vin)
+    for k in range(3):
+        np.add.at(at_vertex, fin[:, k], fn_in)
+    sheet = at_vertex[fin].sum(1)
+    normals = np.asarray([sum(np.cross(vout[f][k], vout[f][(k + 1) % len(f)]) for k in range(len(f))) for f in fout])
+    folded = int(np.sum(np.einsum("ij,ij->i", normals, sheet[tid]) <= 0))
+    # Fold-overs of the output itself: faces with a neighbour more than 150 degrees apart.
+    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    by_edge = defaultdict(list)
+    for i, f in enumerate(fout):
+        for k in range(len(f)):
+            a, b = f[k], f[(k + 1) % len(f)]
+            by_edge[(min(a, b), max(a, b))].append(i)
+    over = set()
+    for fs in by_edge.values():
+        if len(fs) == 2 and np.dot(unit[fs[0]], unit[fs[1]]) < -0.866:
+            over.update(fs)
+    folded = (folded, len(over))
     return mean_out / diag, max(max_out, max_in) / diag, folded
 
 
@@ -223,7 +240,7 @@ def main():
     except ImportError:
         have_im = False
         print("pyinstantmeshes not installed: only our numbers are shown")
-    hdr = f"{'mesh':15} {'tool':15} {'faces':>7} {'quad%':>7} {'val4%':>7} {'mean d':>9} {'max d':>9} {'holes':>6} {'nm e/v':>7} {'orient':>6} {'folds':>5} {'time s':>7}"
+    hdr = f"{'mesh':15} {'tool':15} {'faces':>7} {'quad%':>7} {'val4%':>7} {'mean d':>9} {'max d':>9} {'holes':>6} {'nm e/v':>7} {'orient':>6} {'folds':>7} {'time s':>7}"
     print(hdr)
     print("-" * len(hdr))
     worse = []
@@ -256,7 +273,7 @@ def main():
                 print(
                     f"{name:15} {tool:15} {t['faces']:7d} {100 * t['quad_share']:7.2f} {100 * t['v4_share']:7.2f} "
                     f"{mean_d:9.2e} {max_d:9.2e} {t['boundary']:6d} {t['nm_edges']:3d}/{t['nm_verts']:<3d} "
-                    f"{'yes' if t['oriented'] else 'NO':>6} {folded:5d} {secs:7.2f}"
+                    f"{'yes' if t['oriented'] else 'NO':>6} {folded[0]:3d}/{folded[1]:<3d} {secs:7.2f}"
                 )
             for tool in ours if "instant-meshes" in stats else []:
                 (to, mo, xo, so), (ti, mi, xi, si) = stats[tool], stats["instant-meshes"]

@@ -50,18 +50,22 @@ fn check_sound(input: &Mesh, out: &Mesh, target: usize, tol: f64) -> MeshStats {
     }
     // No flipped face: each face's normal agrees with the input's normal where it lies.
     let bvh = TriangleBvh::new(input);
+    let sheet = sheet_normals(input);
     let mut flipped = 0;
+    let mut normals = Vec::with_capacity(out.face_count());
     for f in out.faces.iter() {
         let p: Vec<DVec3> = f.iter().map(|&i| out.positions[i as usize]).collect();
         let mut n = DVec3::ZERO;
         for k in 0..p.len() {
             n += p[k].cross(p[(k + 1) % p.len()]);
         }
+        normals.push(n.normalize_or_zero());
         let c = p.iter().sum::<DVec3>() / p.len() as f64;
         // The input's area-weighted normal under the face (noise-proof), else the closest one.
         let r = p.iter().map(|q| q.distance(c)).fold(0.0, f64::max);
-        // Only triangles facing the closest one's side: not the far side of a thin part.
-        let n0 = bvh.triangle_normal(bvh.closest(c).expect("closest").triangle);
+        // Only triangles facing the closest one's sheet: not the far side of a thin part, nor
+        // a sliver folded over.
+        let n0 = sheet[bvh.closest(c).expect("closest").triangle];
         // (The closest triangle's unit normal is only the fallback: added to the area-weighted
         // sum it outweighed it, and one sliver standing on edge under a sound quad of the
         // armadillo counted as a flip.)
@@ -80,10 +84,47 @@ fn check_sound(input: &Mesh, out: &Mesh, target: usize, tol: f64) -> MeshStats {
             flipped += 1;
         }
     }
+    // No fold-over: no two faces sharing an edge more than 150° apart.
+    let mut by_edge: std::collections::HashMap<(u32, u32), Vec<usize>> = Default::default();
+    for (fi, f) in out.faces.iter().enumerate() {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            by_edge.entry((a.min(b), a.max(b))).or_default().push(fi);
+        }
+    }
+    let fold_overs = by_edge
+        .values()
+        .filter(|fs| fs.len() == 2 && normals[fs[0]].dot(normals[fs[1]]) < -0.866)
+        .count();
+    assert_eq!(fold_overs, 0, "fold-overs");
     assert_eq!(flipped, 0, "flipped faces");
     let off = (so.faces as f64 - target as f64).abs() / target as f64;
     assert!(off <= tol, "{} faces for target {target}", so.faces);
     so
+}
+
+/// Which way the input faces at each of its triangles (fan order): the area-weighted normal of
+/// the triangles sharing a corner with it, so that a sliver folded over does not decide it.
+fn sheet_normals(m: &Mesh) -> Vec<DVec3> {
+    let tris: Vec<[u32; 3]> = m.faces.triangles().map(|(t, _)| t).collect();
+    let area = |t: &[u32; 3]| {
+        let [a, b, c] = t.map(|v| m.positions[v as usize]);
+        (b - a).cross(c - a)
+    };
+    let mut at = vec![DVec3::ZERO; m.positions.len()];
+    for t in &tris {
+        for &v in t {
+            at[v as usize] += area(t);
+        }
+    }
+    tris.iter()
+        .map(|t| {
+            t.iter()
+                .map(|&v| at[v as usize])
+                .sum::<DVec3>()
+                .normalize_or_zero()
+        })
+        .collect()
 }
 
 #[test]
@@ -385,6 +426,47 @@ fn open_sheet_stays_a_disc_with_its_corners() {
 }
 
 #[test]
+fn a_sliver_folded_over_in_the_input_leaves_no_fold() {
+    // Scans fold over in places (the Chinese dragon in 176 triangles, Max Planck in 70): here
+    // one vertex of a flat sheet is pushed past the far side of one of its triangles, which
+    // turns two of its triangles face down under their neighbours. Judged by such a sliver's
+    // own normal, the quads lying flat over it were folds that no retry could clear (two were
+    // reported after eight retries).
+    let mut m = sheet(16);
+    let v = 8 * 17 + 8;
+    let t = m
+        .faces
+        .iter()
+        .find(|f| f.contains(&v))
+        .map(|f| f.to_vec())
+        .expect("a face at the centre");
+    let k = t.iter().position(|&x| x == v).expect("corner");
+    let (x, y) = (
+        m.positions[t[(k + 1) % 3] as usize],
+        m.positions[t[(k + 2) % 3] as usize],
+    );
+    let mid = 0.5 * (x + y);
+    m.positions[v as usize] = mid + 0.6 * (mid - m.positions[v as usize]);
+    let down = m
+        .faces
+        .iter()
+        .filter(|f| {
+            let [a, b, c] = [f[0], f[1], f[2]].map(|i| m.positions[i as usize]);
+            (b - a).cross(c - a).z < 0.0
+        })
+        .count();
+    assert_eq!(down, 2, "two triangles folded over");
+    let (out, rep) = quad_remesh(&m, &opts(800)).expect("remesh");
+    assert_eq!(rep.folded_faces, 0, "{rep:?}");
+    check_sound(&m, &out, 800, FACE_COUNT_TOLERANCE);
+    for f in out.faces.iter() {
+        let p: Vec<DVec3> = f.iter().map(|&i| out.positions[i as usize]).collect();
+        let n: DVec3 = (0..p.len()).map(|i| p[i].cross(p[(i + 1) % p.len()])).sum();
+        assert!(n.z > 0.0, "a face turned down");
+    }
+}
+
+#[test]
 fn a_hole_in_a_sheet_gives_each_of_its_corners_two_quads() {
     // The hole's corners are wide, 270° of the sheet around each: one quad spanning such a
     // corner has a reflex corner there, folded whatever the smoothing does.
@@ -609,6 +691,20 @@ fn armadillo_two_splits_leave_no_fold() {
     assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     assert_eq!(rep.folded_faces, 0, "{rep:?}");
     assert_eq!(rep.quad_share, 1.0);
+    check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);
+}
+
+#[test]
+fn max_planck_folded_over_input_gives_no_fold_over() {
+    // The decimated bust folds over in 70 triangles. Judged by those slivers' own normals,
+    // quads lying flat over them were folds, and untangling bent them over to match: 29 faces
+    // more than 150° from a neighbour, 25 reported folded and 19 crossing others at 40k quads.
+    let Some(m) = shared_mesh("statues/decimated-max.obj") else {
+        return;
+    };
+    let (out, rep) = quad_remesh(&m, &opts(40_000)).expect("remesh");
+    assert_eq!(rep.folded_faces, 0, "{rep:?}");
+    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
     check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);
 }
 

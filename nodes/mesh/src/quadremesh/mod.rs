@@ -727,12 +727,14 @@ fn is_dart(pos: &[DVec3], f: &[u32], n: DVec3) -> bool {
 }
 
 /// Area-weighted normal of the input within `r` of `c`, over the triangles facing the same
-/// side as the closest one (so the far side of a thin part does not count).
-fn surface_normal_near(bvh: &TriangleBvh, c: DVec3, r: f64) -> DVec3 {
+/// side as the sheet of the closest one (so the far side of a thin part does not count, nor a
+/// sliver folded over).
+fn surface_normal_near(surface: &Surface<'_>, c: DVec3, r: f64) -> DVec3 {
+    let bvh = surface.bvh;
     let Some(hit) = bvh.closest(c) else {
         return DVec3::ZERO;
     };
-    let n0 = bvh.triangle_normal(hit.triangle);
+    let n0 = surface.sheet_normal(hit.triangle);
     let mut n = DVec3::ZERO;
     for t in bvh.triangles_within(c, r) {
         if let Some([a, b, d]) = bvh.triangle(t) {
@@ -748,10 +750,10 @@ fn surface_normal_near(bvh: &TriangleBvh, c: DVec3, r: f64) -> DVec3 {
 /// Faces whose normal opposes the input surface beneath them, and quads with a corner whose
 /// Jacobian (the cross product of its two sides, against the surface normal or the quad's own) is not positive:
 /// bow-ties and darts, which shell solvers reject and which make the mesh cross itself.
-fn folded_faces(poly: &Poly, bvh: &TriangleBvh) -> Vec<usize> {
+fn folded_faces(poly: &Poly, surface: &Surface<'_>) -> Vec<usize> {
     (0..poly.faces.len())
         .into_par_iter()
-        .filter(|&fi| face_folded(poly, bvh, fi))
+        .filter(|&fi| face_folded(poly, surface, fi))
         .collect()
 }
 
@@ -761,7 +763,7 @@ const FLAT_FACE: f64 = 1e-6;
 
 /// Whether face `fi` opposes the surface under it or has a corner whose Jacobian is not
 /// positive (see [`folded_faces`]).
-fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
+fn face_folded(poly: &Poly, surface: &Surface<'_>, fi: usize) -> bool {
     let f = poly.faces.face(fi);
     let c = f.iter().map(|&v| poly.pos[v as usize]).sum::<DVec3>() / f.len() as f64;
     let r = f
@@ -774,7 +776,7 @@ fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
     if n.length() <= FLAT_FACE * r * r {
         return true;
     }
-    let ns = surface_normal_near(bvh, c, r);
+    let ns = surface_normal_near(surface, c, r);
     // Against the surface, and against the quad's own normal: at a crease the surface normal
     // is the mean of both sides and misses a dart there.
     n.dot(ns) <= 0.0 || is_dart(&poly.pos, f, ns) || is_dart(&poly.pos, f, n)
@@ -785,7 +787,8 @@ fn face_folded(poly: &Poly, bvh: &TriangleBvh, fi: usize) -> bool {
 /// own pull only moves where no face folds, so in a fold a vertex can stay off the surface (on the dragon at 40k quads, one vertex 1.5 quads off, 8e-3
 /// of the diagonal, the max distance, with 6.7e-4 the next). A vertex moves to its closest
 /// surface point where that folds no more of its faces than before. Returns the vertices moved.
-fn land_strays(poly: &mut Poly, bvh: &TriangleBvh) -> usize {
+fn land_strays(poly: &mut Poly, surface: &Surface<'_>) -> usize {
+    let bvh = surface.bvh;
     let faces_of = poly.faces_of();
     let stray: Vec<(usize, DVec3)> = (0..poly.pos.len())
         .into_par_iter()
@@ -810,7 +813,7 @@ fn land_strays(poly: &mut Poly, bvh: &TriangleBvh) -> usize {
         let folded = |poly: &Poly| {
             faces_of[v]
                 .iter()
-                .filter(|&&f| face_folded(poly, bvh, f as usize))
+                .filter(|&&f| face_folded(poly, surface, f as usize))
                 .count()
         };
         let before = folded(poly);
@@ -841,7 +844,7 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
         l.dedup();
     }
     let faces_of = poly.faces_of();
-    let mut bad = folded_faces(poly, surface.bvh);
+    let mut bad = folded_faces(poly, surface);
     for round in 0..10 {
         if bad.is_empty() {
             break;
@@ -878,7 +881,7 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
                 let facing = surface
                     .bvh
                     .closest(p)
-                    .map_or(DVec3::ZERO, |h| surface.bvh.triangle_normal(h.triangle));
+                    .map_or(DVec3::ZERO, |h| surface.sheet_normal(h.triangle));
                 (v, surface.project_facing(c, facing).unwrap_or(p))
             })
             .collect();
@@ -895,7 +898,7 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
         recheck.dedup();
         bad = recheck
             .into_par_iter()
-            .filter(|&f| face_folded(poly, surface.bvh, f))
+            .filter(|&f| face_folded(poly, surface, f))
             .collect();
     }
     bad
@@ -938,7 +941,7 @@ fn collapse_folds(poly: &mut Poly, surface: &Surface<'_>, bad: &[usize]) -> usiz
             let facing = surface
                 .bvh
                 .closest(mid)
-                .map_or(n, |h| surface.bvh.triangle_normal(h.triangle));
+                .map_or(n, |h| surface.sheet_normal(h.triangle));
             poly.pos[a as usize] = surface.project_facing(mid, facing).unwrap_or(mid);
         }
         for &g in &around[b as usize] {
@@ -1058,8 +1061,9 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
 /// next seeds follow, whose calibration takes other
 /// paths (the statue graph's quad decimation: two folds after both smoothed layouts, none with
 /// seeds 1 to 5). The layout with fewest folds is kept. Tens of folds come from parts
-/// thinner than the quads and stay whatever the layout (Max Planck at 40k quads: 25, then 25
-/// and 34); retrying them tripled the time, so they are not retried.
+/// thinner than the quads and stay whatever the layout; retrying them tripled the time, so
+/// they are not retried. (Whole runs first, without the smoothed layouts, took the dragon at
+/// 39.5k quads from 8.9 to 5.8 s but the armadillo at 40k without creases from 3.9 to 8.6 s.)
 pub const FOLD_RETRIES: usize = 2;
 
 /// The field's turn for `seed`, radians: a quarter degree a unit, modulo 90°.
@@ -1223,6 +1227,7 @@ fn quad_remesh_once(
         on_feature[b as usize] = true;
     }
     let bvh = TriangleBvh::new(&tri_mesh);
+    let sheet = work::sheet_normals(&inp.pos, &inp.tris);
     let cap = thickness_caps(&inp, &bvh, THIN_FLOOR * base);
     let sizes: Vec<f64> = vertex_sizes(&inp, base, opts.adaptive)
         .iter()
@@ -1263,6 +1268,7 @@ fn quad_remesh_once(
             let surface = Surface {
                 bvh: &bvh,
                 tri_size: &tri_size,
+                sheet: &sheet,
             };
             if rounds == 1 {
                 work.split_long(4.0 / 3.0, 16);
@@ -1396,6 +1402,7 @@ fn quad_remesh_once(
     let surface = Surface {
         bvh: &bvh,
         tri_size: &tri_size,
+        sheet: &sheet,
     };
     let mut extract = |c: &work::Compact,
                        pos: Vec<DVec3>,
@@ -1443,8 +1450,8 @@ fn quad_remesh_once(
         }
         // Tips and rims thinner than a quad that the faces cut off get a vertex.
         let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
-        if land_strays(&mut poly, surface.bvh) > 0 {
-            bad = folded_faces(&poly, surface.bvh);
+        if land_strays(&mut poly, &surface) > 0 {
+            bad = folded_faces(&poly, &surface);
         }
         times.relax += t4.elapsed().as_secs_f64();
         (poly, bad, snapped)

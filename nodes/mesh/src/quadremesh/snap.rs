@@ -227,7 +227,7 @@ fn faces_input(poly: &Poly, fi: usize, n: DVec3, surface: &Surface<'_>) -> bool 
     surface
         .bvh
         .closest(c)
-        .is_none_or(|h| surface.bvh.triangle_normal(h.triangle).dot(n) > 0.0)
+        .is_none_or(|h| surface.sheet_normal(h.triangle).dot(n) > 0.0)
 }
 
 /// Distance from `x` to the faces `around` (fan-triangulated).
@@ -306,7 +306,7 @@ fn try_move(
         let m = newell(&poly.pos, poly.faces.face(g as usize));
         m.dot(*o) > 0.1 * m.length() * o.length()
             && faces_input(poly, g as usize, m, surface)
-            && !face_folded(poly, surface.bvh, g as usize)
+            && !face_folded(poly, surface, g as usize)
     });
     let limit = thr.max(0.5 * miss);
     let keeps_cover = sound

@@ -46,9 +46,44 @@ pub(crate) struct Surface<'a> {
     pub bvh: &'a TriangleBvh,
     /// Target edge length of each input triangle (fan order of the BVH).
     pub tri_size: &'a [f64],
+    /// Which way the sheet of each input triangle faces (fan order): see [`sheet_normals`].
+    pub sheet: &'a [DVec3],
+}
+
+/// Which way the input faces at each triangle: the area-weighted normal of the triangles that
+/// share a corner with it. Scans fold over in places (the Chinese dragon has 176 triangles
+/// turned more than 150° against a neighbour, Max Planck 70), and such a sliver's own normal
+/// says the sheet faces away: output faces lying flat on the surface there were taken for
+/// folds, and points next to it were not projected.
+pub(crate) fn sheet_normals(pos: &[DVec3], tris: &[[u32; 3]]) -> Vec<DVec3> {
+    let mut around = vec![DVec3::ZERO; pos.len()];
+    let area: Vec<DVec3> = tris
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            (b - a).cross(c - a)
+        })
+        .collect();
+    for (t, n) in tris.iter().zip(&area) {
+        for &v in t {
+            around[v as usize] += *n;
+        }
+    }
+    tris.iter()
+        .zip(&area)
+        .map(|(t, &own)| {
+            let n: DVec3 = t.iter().map(|&v| around[v as usize]).sum();
+            n.try_normalize().unwrap_or(own.normalize_or_zero())
+        })
+        .collect()
 }
 
 impl Surface<'_> {
+    /// Which way the sheet of input triangle `tri` faces (zero for an unknown triangle).
+    pub fn sheet_normal(&self, tri: usize) -> DVec3 {
+        self.sheet.get(tri).copied().unwrap_or(DVec3::ZERO)
+    }
+
     /// Closest point on the input when the input faces the same way as `normal` there; `None`
     /// when the closest point is on a sheet facing away (the far side of a thin part). (Looking
     /// along the normal for a sheet that faces the right way instead was measured worse: with
@@ -60,7 +95,7 @@ impl Surface<'_> {
     /// [`Surface::project_facing`] with the target edge length there.
     pub fn project_facing_sized(&self, p: DVec3, normal: DVec3) -> Option<(DVec3, f64)> {
         let c = self.bvh.closest(p)?;
-        (self.bvh.triangle_normal(c.triangle).dot(normal) > 0.0).then(|| {
+        (self.sheet_normal(c.triangle).dot(normal) > 0.0).then(|| {
             (
                 c.point,
                 self.tri_size.get(c.triangle).copied().unwrap_or(1.0),
