@@ -1,7 +1,7 @@
 //! Command-line quad remesher for interop checks and benchmarks: reads a mesh, remeshes it and
 //! writes the result, printing the report as one JSON line.
 //!
-//! `quadremesh_cli INPUT OUTPUT --faces N [--adaptive A] [--dominant] [--crease DEG] [--subdivisions S]`
+//! `quadremesh_cli INPUT OUTPUT --faces N [--adaptive A] [--dominant] [--crease DEG] [--subdivisions S] [--valence-passes P] [--smoothing ITERATIONS]`
 
 use montedoro_geom::io::{read_mesh, write_mesh};
 use montedoro_mesh::quadremesh::{QuadRemeshOptions, quad_remesh};
@@ -35,6 +35,10 @@ fn main() -> ExitCode {
             }
             "--valence-passes" => {
                 opts.valence_passes = val.parse().unwrap_or(opts.valence_passes);
+                i += 1;
+            }
+            "--smoothing" => {
+                opts.smoothing_iterations = val.parse().unwrap_or(opts.smoothing_iterations);
                 i += 1;
             }
             "--dominant" => opts.pure_quad = false,
