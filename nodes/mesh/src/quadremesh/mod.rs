@@ -787,7 +787,7 @@ fn face_folded(poly: &Poly, surface: &Surface<'_>, fi: usize) -> bool {
 /// own pull only moves where no face folds, so in a fold a vertex can stay off the surface (on the dragon at 40k quads, one vertex 1.5 quads off, 8e-3
 /// of the diagonal, the max distance, with 6.7e-4 the next). A vertex moves to its closest
 /// surface point where that folds no more of its faces than before. Returns the vertices moved.
-fn land_strays(poly: &mut Poly, surface: &Surface<'_>) -> usize {
+fn land_strays(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
     let bvh = surface.bvh;
     let faces_of = poly.faces_of();
     let stray: Vec<(usize, DVec3)> = (0..poly.pos.len())
@@ -808,7 +808,7 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>) -> usize {
             (p.distance(q) > 0.5 * shortest).then_some((v, q))
         })
         .collect();
-    let mut moved = 0;
+    let mut moved = Vec::new();
     for (v, q) in stray {
         let folded = |poly: &Poly| {
             faces_of[v]
@@ -821,15 +821,17 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>) -> usize {
         if folded(poly) > before {
             poly.pos[v] = p;
         } else {
-            moved += 1;
+            moved.push(v);
         }
     }
     moved
 }
 
 /// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
-/// opposes the surface, a few rounds at most. Returns the faces still folded.
-fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
+/// opposes the surface, a few rounds at most. Returns the faces still folded. `changed`, when
+/// given, holds every face that may have folded since the last look, in increasing order: the
+/// others are not tested again (a whole-mesh test is most of the time of a call).
+fn untangle(poly: &mut Poly, surface: &Surface<'_>, changed: Option<Vec<usize>>) -> Vec<usize> {
     let n = poly.pos.len();
     let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
     for f in poly.faces.iter() {
@@ -844,7 +846,13 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
         l.dedup();
     }
     let faces_of = poly.faces_of();
-    let mut bad = folded_faces(poly, surface);
+    let mut bad = match changed {
+        Some(faces) => faces
+            .into_par_iter()
+            .filter(|&f| face_folded(poly, surface, f))
+            .collect(),
+        None => folded_faces(poly, surface),
+    };
     for round in 0..10 {
         if bad.is_empty() {
             break;
@@ -908,11 +916,17 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
 /// part thinner than them) by merging the corners of their short diagonal, which keeps the mesh
 /// pure quad: a fold becomes a singular vertex. Only smooth corners merge, never two whose
 /// quads share another edge or vertex (that would pinch the mesh), and never where a side
-/// corner has three edges (it would be left with two). Returns the quads removed.
-fn collapse_folds(poly: &mut Poly, surface: &Surface<'_>, bad: &[usize]) -> usize {
+/// corner has three edges (it would be left with two). Returns `None` when no quad was
+/// removed, else the faces that may fold now, in the new face order: those at a merged corner
+/// and those of `bad` that stay.
+fn collapse_folds(poly: &mut Poly, surface: &Surface<'_>, bad: &[usize]) -> Option<Vec<usize>> {
     let mut faces: Vec<Vec<u32>> = poly.faces.iter().map(<[u32]>::to_vec).collect();
     let around = poly.faces_of();
     let mut touched = vec![false; poly.pos.len()];
+    let mut changed = vec![false; faces.len()];
+    for &fi in bad {
+        changed[fi] = true;
+    }
     let mut removed = 0;
     for &fi in bad {
         let f = faces[fi].clone();
@@ -951,27 +965,42 @@ fn collapse_folds(poly: &mut Poly, surface: &Surface<'_>, bad: &[usize]) -> usiz
                 }
             }
         }
+        for &g in around[a as usize].iter().chain(&around[b as usize]) {
+            changed[g as usize] = true;
+        }
         faces[fi].clear();
         for v in [a, b, c, e] {
             touched[v as usize] = true;
         }
         removed += 1;
     }
-    if removed > 0 {
-        faces.retain(|f| !f.is_empty());
-        let (pos, class, feat) = drop_unreferenced(&poly.pos, &poly.class, &poly.feat, &mut faces);
-        let mut flat = Faces::with_capacity(faces.len(), 4);
-        for f in &faces {
-            flat.push(f);
-        }
-        *poly = Poly {
-            pos,
-            faces: flat,
-            class,
-            feat,
-        };
+    if removed == 0 {
+        return None;
     }
-    removed
+    // Faces keep their order; the ones that may fold get their new indices.
+    let mut recheck = Vec::new();
+    let mut next = 0;
+    for (f, &c) in faces.iter().zip(&changed) {
+        if !f.is_empty() {
+            if c {
+                recheck.push(next);
+            }
+            next += 1;
+        }
+    }
+    faces.retain(|f| !f.is_empty());
+    let (pos, class, feat) = drop_unreferenced(&poly.pos, &poly.class, &poly.feat, &mut faces);
+    let mut flat = Faces::with_capacity(faces.len(), 4);
+    for f in &faces {
+        flat.push(f);
+    }
+    *poly = Poly {
+        pos,
+        faces: flat,
+        class,
+        feat,
+    };
+    Some(recheck)
 }
 
 /// The merge of the corners of diagonal `k` (0: corners 0 and 2; 1: corners 1 and 3) of quad `fi`
@@ -1441,17 +1470,32 @@ fn quad_remesh_once(
         project_split(&mut poly, &surface);
         relax_polys(&mut poly, &surface, opts.relax_iterations);
         // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
-        let mut bad = untangle(&mut poly, &surface);
+        let mut bad = untangle(&mut poly, &surface, None);
         for _ in 0..8 {
-            if bad.is_empty() || collapse_folds(&mut poly, &surface, &bad) == 0 {
+            if bad.is_empty() {
                 break;
             }
-            bad = untangle(&mut poly, &surface);
+            let Some(changed) = collapse_folds(&mut poly, &surface, &bad) else {
+                break;
+            };
+            bad = untangle(&mut poly, &surface, Some(changed));
         }
         // Tips and rims thinner than a quad that the faces cut off get a vertex.
         let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
-        if land_strays(&mut poly, &surface) > 0 {
-            bad = folded_faces(&poly, &surface);
+        let landed = land_strays(&mut poly, &surface);
+        if !landed.is_empty() {
+            let faces_of = poly.faces_of();
+            let mut check: Vec<usize> = landed
+                .iter()
+                .flat_map(|&v| faces_of[v].iter().map(|&f| f as usize))
+                .chain(bad.iter().copied())
+                .collect();
+            check.sort_unstable();
+            check.dedup();
+            bad = check
+                .into_par_iter()
+                .filter(|&f| face_folded(&poly, &surface, f))
+                .collect();
         }
         times.relax += t4.elapsed().as_secs_f64();
         (poly, bad, snapped)
