@@ -1433,74 +1433,55 @@ fn quad_remesh_once(
         tri_size: &tri_size,
         sheet: &sheet,
     };
-    let mut extract = |c: &work::Compact,
-                       pos: Vec<DVec3>,
-                       mut polys: Vec<Vec<u32>>|
-     -> (Poly, Vec<usize>, usize) {
-        let t3 = Instant::now();
-        let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
-        let mut poly = if opts.pure_quad {
-            let mut poly = split_all(&pos, &polys, &class, &feat);
-            // Further splits start from the projected, lightly relaxed level before.
-            for _ in 1..levels {
-                project_split(&mut poly, &surface);
-                relax_polys(&mut poly, &surface, 1);
-                let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
-                poly = split_all(&poly.pos, &faces, &poly.class, &poly.feat);
-            }
-            poly
-        } else {
-            let mut faces = Faces::with_capacity(polys.len(), 4);
-            for f in &polys {
-                faces.push(f);
-            }
-            Poly {
-                pos,
-                faces,
-                class,
-                feat,
-            }
-        };
-        times.extract += t3.elapsed().as_secs_f64();
-        let t4 = Instant::now();
-        // Project the split points first, then relax. Each point goes to the sheet that faces like
-        // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
-        // the plain closest point could be on the far side (the ring then folds flat); such a point
-        // stays where it is and the relaxation brings it to the surface.
-        project_split(&mut poly, &surface);
-        relax_polys(&mut poly, &surface, opts.relax_iterations);
-        // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
-        let mut bad = untangle(&mut poly, &surface, None);
-        for _ in 0..8 {
-            if bad.is_empty() {
-                break;
-            }
-            let Some(changed) = collapse_folds(&mut poly, &surface, &bad) else {
-                break;
+    let mut extract =
+        |c: &work::Compact, pos: Vec<DVec3>, mut polys: Vec<Vec<u32>>| -> (Poly, Vec<usize>) {
+            let t3 = Instant::now();
+            let (pos, class, feat) = drop_unreferenced(&pos, &c.class, &c.feat, &mut polys);
+            let mut poly = if opts.pure_quad {
+                let mut poly = split_all(&pos, &polys, &class, &feat);
+                // Further splits start from the projected, lightly relaxed level before.
+                for _ in 1..levels {
+                    project_split(&mut poly, &surface);
+                    relax_polys(&mut poly, &surface, 1);
+                    let faces: Vec<Vec<u32>> = poly.faces.iter().map(|f| f.to_vec()).collect();
+                    poly = split_all(&poly.pos, &faces, &poly.class, &poly.feat);
+                }
+                poly
+            } else {
+                let mut faces = Faces::with_capacity(polys.len(), 4);
+                for f in &polys {
+                    faces.push(f);
+                }
+                Poly {
+                    pos,
+                    faces,
+                    class,
+                    feat,
+                }
             };
-            bad = untangle(&mut poly, &surface, Some(changed));
-        }
-        // Tips and rims thinner than a quad that the faces cut off get a vertex.
-        let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
-        let landed = land_strays(&mut poly, &surface);
-        if !landed.is_empty() {
-            let faces_of = poly.faces_of();
-            let mut check: Vec<usize> = landed
-                .iter()
-                .flat_map(|&v| faces_of[v].iter().map(|&f| f as usize))
-                .chain(bad.iter().copied())
-                .collect();
-            check.sort_unstable();
-            check.dedup();
-            bad = check
-                .into_par_iter()
-                .filter(|&f| face_folded(&poly, &surface, f))
-                .collect();
-        }
-        times.relax += t4.elapsed().as_secs_f64();
-        (poly, bad, snapped)
-    };
-    let (mut poly, mut bad, mut snapped) = extract(&c, pos, polys);
+            times.extract += t3.elapsed().as_secs_f64();
+            let t4 = Instant::now();
+            // Project the split points first, then relax. Each point goes to the sheet that faces like
+            // its faces: the centre of a coarse quad wrapped around a thin rod lies near the axis, and
+            // the plain closest point could be on the far side (the ring then folds flat); such a point
+            // stays where it is and the relaxation brings it to the surface.
+            project_split(&mut poly, &surface);
+            relax_polys(&mut poly, &surface, opts.relax_iterations);
+            // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
+            let mut bad = untangle(&mut poly, &surface, None);
+            for _ in 0..8 {
+                if bad.is_empty() {
+                    break;
+                }
+                let Some(changed) = collapse_folds(&mut poly, &surface, &bad) else {
+                    break;
+                };
+                bad = untangle(&mut poly, &surface, Some(changed));
+            }
+            times.relax += t4.elapsed().as_secs_f64();
+            (poly, bad)
+        };
+    let (mut poly, mut bad) = extract(&c, pos, polys);
     // A handful of folds: the working mesh is smoothed once more and laid out again (see
     // FOLD_RETRIES), keeping a count no further from the target.
     let mut fold_retries = 0;
@@ -1516,12 +1497,32 @@ fn quad_remesh_once(
             if (off2 - 1.0).abs() > (off - 1.0).abs().max(FACE_COUNT_TOLERANCE) {
                 continue;
             }
-            let (p2, b2, s2) = extract(&c2, pos, polys);
+            let (p2, b2) = extract(&c2, pos, polys);
             if b2.len() < bad.len() {
-                (poly, bad, snapped, unpaired) = (p2, b2, s2, t);
+                (poly, bad, unpaired) = (p2, b2, t);
             }
         }
     }
+    // Tips and rims thinner than a quad that the faces cut off get a vertex (on the layout
+    // kept only: the snap is the costliest step of an extraction, and it folds nothing).
+    let t6 = Instant::now();
+    let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
+    let landed = land_strays(&mut poly, &surface);
+    if !landed.is_empty() {
+        let faces_of = poly.faces_of();
+        let mut check: Vec<usize> = landed
+            .iter()
+            .flat_map(|&v| faces_of[v].iter().map(|&f| f as usize))
+            .chain(bad.iter().copied())
+            .collect();
+        check.sort_unstable();
+        check.dedup();
+        bad = check
+            .into_par_iter()
+            .filter(|&f| face_folded(&poly, &surface, f))
+            .collect();
+    }
+    times.relax += t6.elapsed().as_secs_f64();
 
     let out = Mesh {
         origin: mesh.origin,
