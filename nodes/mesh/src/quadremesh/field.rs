@@ -48,6 +48,14 @@ impl Adjacency {
 
 /// Area-weighted vertex normals of a triangle mesh.
 pub(crate) fn vertex_normals(pos: &[DVec3], tris: &[[u32; 3]]) -> Vec<DVec3> {
+    vertex_area_normals(pos, tris)
+        .iter()
+        .map(|x| x.normalize_or_zero())
+        .collect()
+}
+
+/// Sum of the triangles' area vectors (twice their area, along their normal) at each vertex.
+pub(crate) fn vertex_area_normals(pos: &[DVec3], tris: &[[u32; 3]]) -> Vec<DVec3> {
     let mut n = vec![DVec3::ZERO; pos.len()];
     for t in tris {
         let [a, b, c] = t.map(|v| pos[v as usize]);
@@ -56,7 +64,7 @@ pub(crate) fn vertex_normals(pos: &[DVec3], tris: &[[u32; 3]]) -> Vec<DVec3> {
             n[v as usize] += fnorm;
         }
     }
-    n.iter().map(|x| x.normalize_or_zero()).collect()
+    n
 }
 
 /// Any unit tangent at normal `n`.

@@ -751,7 +751,12 @@ fn surface_normal_near(surface: &Surface<'_>, c: DVec3, r: f64) -> DVec3 {
 /// Jacobian (the cross product of its two sides, against the surface normal or the quad's own) is not positive:
 /// bow-ties and darts, which shell solvers reject and which make the mesh cross itself.
 fn folded_faces(poly: &Poly, surface: &Surface<'_>) -> Vec<usize> {
-    (0..poly.faces.len())
+    folded_among(poly, surface, (0..poly.faces.len()).collect())
+}
+
+/// The faces of `faces` (in increasing order) that [`folded_faces`] would list.
+fn folded_among(poly: &Poly, surface: &Surface<'_>, faces: Vec<usize>) -> Vec<usize> {
+    faces
         .into_par_iter()
         .filter(|&fi| face_folded(poly, surface, fi))
         .collect()
@@ -786,8 +791,9 @@ fn face_folded(poly: &Poly, surface: &Surface<'_>, fi: usize) -> bool {
 /// edge: projections and relaxation steps that would flip a face are undone, and the snap's
 /// own pull only moves where no face folds, so in a fold a vertex can stay off the surface (on the dragon at 40k quads, one vertex 1.5 quads off, 8e-3
 /// of the diagonal, the max distance, with 6.7e-4 the next). A vertex moves to its closest
-/// surface point where that folds no more of its faces than before. Returns the vertices moved.
-fn land_strays(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
+/// surface point where that folds no more of its faces than before. Returns the folded faces,
+/// given those of `bad` before (only faces at a moved vertex are tested again).
+fn land_strays(poly: &mut Poly, surface: &Surface<'_>, bad: Vec<usize>) -> Vec<usize> {
     let bvh = surface.bvh;
     let faces_of = poly.faces_of();
     let stray: Vec<(usize, DVec3)> = (0..poly.pos.len())
@@ -824,7 +830,17 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>) -> Vec<usize> {
             moved.push(v);
         }
     }
-    moved
+    if moved.is_empty() {
+        return bad;
+    }
+    let mut check: Vec<usize> = moved
+        .iter()
+        .flat_map(|&v| faces_of[v].iter().map(|&f| f as usize))
+        .chain(bad)
+        .collect();
+    check.sort_unstable();
+    check.dedup();
+    folded_among(poly, surface, check)
 }
 
 /// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
@@ -847,10 +863,7 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>, changed: Option<Vec<usize>>)
     }
     let faces_of = poly.faces_of();
     let mut bad = match changed {
-        Some(faces) => faces
-            .into_par_iter()
-            .filter(|&f| face_folded(poly, surface, f))
-            .collect(),
+        Some(faces) => folded_among(poly, surface, faces),
         None => folded_faces(poly, surface),
     };
     for round in 0..10 {
@@ -904,10 +917,7 @@ fn untangle(poly: &mut Poly, surface: &Surface<'_>, changed: Option<Vec<usize>>)
         }
         recheck.sort_unstable();
         recheck.dedup();
-        bad = recheck
-            .into_par_iter()
-            .filter(|&f| face_folded(poly, surface, f))
-            .collect();
+        bad = folded_among(poly, surface, recheck);
     }
     bad
 }
@@ -1507,21 +1517,7 @@ fn quad_remesh_once(
     // kept only: the snap is the costliest step of an extraction, and it folds nothing).
     let t6 = Instant::now();
     let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
-    let landed = land_strays(&mut poly, &surface);
-    if !landed.is_empty() {
-        let faces_of = poly.faces_of();
-        let mut check: Vec<usize> = landed
-            .iter()
-            .flat_map(|&v| faces_of[v].iter().map(|&f| f as usize))
-            .chain(bad.iter().copied())
-            .collect();
-        check.sort_unstable();
-        check.dedup();
-        bad = check
-            .into_par_iter()
-            .filter(|&f| face_folded(&poly, &surface, f))
-            .collect();
-    }
+    bad = land_strays(&mut poly, &surface, bad);
     times.relax += t6.elapsed().as_secs_f64();
 
     let out = Mesh {

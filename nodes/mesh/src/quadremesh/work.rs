@@ -56,24 +56,14 @@ pub(crate) struct Surface<'a> {
 /// says the sheet faces away: output faces lying flat on the surface there were taken for
 /// folds, and points next to it were not projected.
 pub(crate) fn sheet_normals(pos: &[DVec3], tris: &[[u32; 3]]) -> Vec<DVec3> {
-    let mut around = vec![DVec3::ZERO; pos.len()];
-    let area: Vec<DVec3> = tris
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|v| pos[v as usize]);
-            (b - a).cross(c - a)
-        })
-        .collect();
-    for (t, n) in tris.iter().zip(&area) {
-        for &v in t {
-            around[v as usize] += *n;
-        }
-    }
+    let around = super::field::vertex_area_normals(pos, tris);
     tris.iter()
-        .zip(&area)
-        .map(|(t, &own)| {
+        .map(|t| {
             let n: DVec3 = t.iter().map(|&v| around[v as usize]).sum();
-            n.try_normalize().unwrap_or(own.normalize_or_zero())
+            n.try_normalize().unwrap_or_else(|| {
+                let [a, b, c] = t.map(|v| pos[v as usize]);
+                (b - a).cross(c - a).normalize_or_zero()
+            })
         })
         .collect()
 }
