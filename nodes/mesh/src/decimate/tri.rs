@@ -145,6 +145,8 @@ const QUALITY_EDGE_WEIGHT: f64 = 1e-6;
 const ALIVE: u8 = 1;
 const BOUNDARY: u8 = 2;
 const FROZEN: u8 = 4;
+/// Collapsed into during the current batch: its edges are queued when the batch ends.
+const DIRTY: u8 = 8;
 
 enum Reject {
     Topology,
@@ -178,6 +180,8 @@ struct State {
     fs: Vec<u32>,
     fr: Vec<u32>,
     fan: Vec<(u32, u32, u32, DVec3)>,
+    /// Vertices collapsed into during the current batch ([`DIRTY`]).
+    dirty: Vec<u32>,
     /// Reference-list length at which [`State::compact`] runs.
     compact_at: usize,
 }
@@ -504,12 +508,32 @@ impl State {
             for &v in &self.tris[f as usize] {
                 if v != s && self.mark[v as usize] != st {
                     self.mark[v as usize] = st;
-                    if let Some(e) = self.entry(s, v) {
+                    if !self.is(v, DIRTY)
+                        && let Some(e) = self.entry(s, v)
+                    {
                         heap.push(e);
                     }
                 }
             }
         }
+    }
+
+    /// Queues the edges of the vertices collapsed into since the last call, each edge once,
+    /// with the costs as they stand now. Queued after every collapse, an edge was queued again
+    /// at every later collapse next to it in the same batch, and only the last entry was
+    /// current: the entries wait for the next batch anyway, so the costs of the stale ones were
+    /// computed for nothing.
+    fn flush(&mut self, heap: &mut RadixHeap<Entry>, tally: &mut Tally) {
+        let dirty = std::mem::take(&mut self.dirty);
+        for &s in &dirty {
+            self.flags[s as usize] &= !DIRTY;
+            if self.is(s, ALIVE) {
+                self.push_edges(s, heap);
+            }
+        }
+        tally.peak_heap = tally.peak_heap.max(heap.len());
+        self.dirty = dirty;
+        self.dirty.clear();
     }
 
     /// Rebuilds the reference lists from the alive faces.
@@ -546,8 +570,9 @@ impl State {
     /// queue ran empty.
     ///
     /// Entries are taken in batches: every queued entry up to [`BOUND_STEP`] times the cheapest
-    /// (and at most `max_cost`; all of cost 0 at once), in vertex order, while the entries those
-    /// collapses push wait for the next batch. One entry at a time, the edges a collapse makes
+    /// (and at most `max_cost`; all of cost 0 at once), in vertex order, while the edges those
+    /// collapses change are queued when the batch ends ([`State::flush`]: on the 1.5M statue
+    /// at 10 %, 2.07 s → 1.89 s). One entry at a time, the edges a collapse makes
     /// cheaper pop at once and pile the next collapses onto the vertex just moved: on the 1.5M
     /// statue at 70 %, that was 464k normal and 499k quality rejections for 223k collapses, and
     /// 15k and 237k in batches, at a smaller distance and 0.6 of the time.
@@ -592,10 +617,12 @@ impl State {
                     for &rest in &batch[i..] {
                         heap.push(rest);
                     }
+                    self.flush(heap, tally);
                     return false;
                 }
                 self.attempt(e, heap, alive, tally);
             }
+            self.flush(heap, tally);
         }
         false
     }
@@ -631,8 +658,10 @@ impl State {
                 *alive -= self.collapse(s, r, p);
                 tally.collapses += 1;
                 tally.max_error = tally.max_error.max(cost);
-                self.push_edges(s, heap);
-                tally.peak_heap = tally.peak_heap.max(heap.len());
+                if !self.is(s, DIRTY) {
+                    self.flags[s as usize] |= DIRTY;
+                    self.dirty.push(s);
+                }
                 if self.refs.len() > self.compact_at {
                     self.compact();
                 }
@@ -722,6 +751,7 @@ impl State {
             fs: Vec::new(),
             fr: Vec::new(),
             fan: Vec::new(),
+            dirty: Vec::new(),
             compact_at,
         };
         (state, faces)
@@ -1210,6 +1240,7 @@ fn decimate_in_blocks(
         fs: Vec::new(),
         fr: Vec::new(),
         fan: Vec::new(),
+        dirty: Vec::new(),
         compact_at,
     };
     drop(edges);
