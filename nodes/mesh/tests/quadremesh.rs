@@ -709,6 +709,44 @@ fn max_planck_folded_over_input_gives_no_fold_over() {
 }
 
 #[test]
+fn max_planck_flipped_input_triangle_leaves_no_fold() {
+    // The bust has input triangles turned over against all three neighbours. At Instant
+    // Meshes' count for it (40,318 quads), quads projected onto one of them doubled up on one
+    // spot: one fold and two crossing faces after eight retries, and the max distance 1.8×
+    // the usual.
+    let Some(m) = shared_mesh("statues/decimated-max.obj") else {
+        return;
+    };
+    let (out, rep) = quad_remesh(&m, &opts(40_318)).expect("remesh");
+    assert_eq!(rep.folded_faces, 0, "{rep:?}");
+    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
+    check_sound(&m, &out, 40_318, FACE_COUNT_TOLERANCE);
+}
+
+#[test]
+fn chinese_dragon_leaves_no_vertex_off_the_surface() {
+    // At 39,542 quads one vertex whose faces stood almost on edge to the surface stayed 1.25
+    // units (0.6 of a quad side) off it: landing it alone folded two of its faces, so it was
+    // left. Now it lands and its neighbourhood is untangled.
+    let Some(m) = shared_mesh("meshes/cgal_ChineseDragon-10kv.off") else {
+        return;
+    };
+    let (out, rep) = quad_remesh(&m, &opts(39_542)).expect("remesh");
+    assert_eq!(rep.folded_faces, 0, "{rep:?}");
+    let bvh = TriangleBvh::new(&m);
+    let off = out
+        .positions
+        .iter()
+        .map(|&p| bvh.closest(p).expect("closest").point.distance(p))
+        .fold(0.0, f64::max);
+    let (_, side) = missed_by(&m, &out);
+    assert!(
+        off < 0.1 * side,
+        "a vertex {off} off the surface (mean side {side})"
+    );
+}
+
+#[test]
 fn chinese_dragon_two_splits_meet_the_count() {
     // Between two scales known to give too many and too few faces, rescaling alone drifted:
     // each round at the coarser scale collapsed vertices that the finer one never split back

@@ -115,7 +115,10 @@ pub struct QuadRemeshOptions {
     pub remesh_iterations: usize,
     /// Tangential relaxation passes on the output. Default 3.
     pub relax_iterations: usize,
-    /// Passes of valence-improving edge rotations on the quad-dominant mesh. Default 4.
+    /// Passes of valence-improving edge rotations on the quad-dominant mesh, at most (they
+    /// stop at the first that changes nothing). Default 8: with 4, the passes were still
+    /// finding changes on every bench scan; 8 took 0.01–0.23 points of valence-4 share more at
+    /// 40k quads (the 1M-triangle statue at 100k: 930 → 856 singular vertices), for 0.05–0.1 s.
     pub valence_passes: usize,
     /// Remesh the working triangulation towards the orientation field's square lattice
     /// (sides and diagonals), so that pairs of triangles form squares. Default `true`.
@@ -143,7 +146,7 @@ impl Default for QuadRemeshOptions {
             smoothing_iterations: 30,
             remesh_iterations: 6,
             relax_iterations: 3,
-            valence_passes: 4,
+            valence_passes: 8,
             lattice_remesh: true,
             seed: 0,
             subdivisions: 0,
@@ -787,6 +790,38 @@ fn face_folded(poly: &Poly, surface: &Surface<'_>, fi: usize) -> bool {
     n.dot(ns) <= 0.0 || is_dart(&poly.pos, f, ns) || is_dart(&poly.pos, f, n)
 }
 
+/// Input triangles turned over against all three neighbours (more than 120° from each): a
+/// vertex pulled through the surface, so the triangle lies across its neighbours facing the
+/// other way. Max Planck has one; output points projected onto it land inside a fold.
+fn flipped_triangles(pos: &[DVec3], tris: &[[u32; 3]]) -> Vec<usize> {
+    let normal = |t: &[u32; 3]| {
+        let [a, b, c] = t.map(|v| pos[v as usize]);
+        (b - a).cross(c - a).normalize_or_zero()
+    };
+    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (i, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            by_edge.entry((a.min(b), a.max(b))).or_default().push(i);
+        }
+    }
+    (0..tris.len())
+        .filter(|&i| {
+            let n = normal(&tris[i]);
+            n != DVec3::ZERO
+                && (0..3).all(|k| {
+                    let (a, b) = (tris[i][k], tris[i][(k + 1) % 3]);
+                    let fs = &by_edge[&(a.min(b), a.max(b))];
+                    fs.len() == 2
+                        && fs
+                            .iter()
+                            .filter(|&&j| j != i)
+                            .all(|&j| normal(&tris[j]).dot(n) < -0.5)
+                })
+        })
+        .collect()
+}
+
 /// Puts back onto the surface the smooth vertices left farther from it than half their shortest
 /// edge: projections and relaxation steps that would flip a face are undone, and the snap's
 /// own pull only moves where no face folds, so in a fold a vertex can stay off the surface (on the dragon at 40k quads, one vertex 1.5 quads off, 8e-3
@@ -815,6 +850,7 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>, bad: Vec<usize>) -> Vec<u
         })
         .collect();
     let mut moved = Vec::new();
+    let mut refused = Vec::new();
     for (v, q) in stray {
         let folded = |poly: &Poly| {
             faces_of[v]
@@ -826,11 +862,12 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>, bad: Vec<usize>) -> Vec<u
         let p = std::mem::replace(&mut poly.pos[v], q);
         if folded(poly) > before {
             poly.pos[v] = p;
+            refused.push((v, q));
         } else {
             moved.push(v);
         }
     }
-    if moved.is_empty() {
+    if moved.is_empty() && refused.is_empty() {
         return bad;
     }
     let mut check: Vec<usize> = moved
@@ -840,7 +877,39 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>, bad: Vec<usize>) -> Vec<u
         .collect();
     check.sort_unstable();
     check.dedup();
-    folded_among(poly, surface, check)
+    let mut bad = folded_among(poly, surface, check);
+    // A vertex whose faces stand almost on edge to the surface (a quad wrapped round a part
+    // thinner than it) folds them when it lands alone: there it lands and its neighbourhood is
+    // untangled, kept where that leaves no more folds and the vertex on the surface (the
+    // dragon at 39.5k quads: one vertex 7.4e-3 of the diagonal off, three times the next).
+    for (v, q) in refused {
+        let saved = poly.pos.clone();
+        poly.pos[v] = q;
+        let mut changed: Vec<usize> = faces_of[v]
+            .iter()
+            .map(|&f| f as usize)
+            .chain(bad.iter().copied())
+            .collect();
+        changed.sort_unstable();
+        changed.dedup();
+        let after = untangle(poly, surface, Some(changed));
+        let p = poly.pos[v];
+        let landed = bvh.closest(p).is_some_and(|h| {
+            let shortest = faces_of[v]
+                .iter()
+                .flat_map(|&f| poly.faces.face(f as usize).to_vec())
+                .filter(|&w| w as usize != v)
+                .map(|w| poly.pos[w as usize].distance(p))
+                .fold(f64::INFINITY, f64::min);
+            h.point.distance(p) <= 0.5 * shortest
+        });
+        if landed && after.len() <= bad.len() {
+            bad = after;
+        } else {
+            poly.pos = saved;
+        }
+    }
+    bad
 }
 
 /// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
@@ -1265,7 +1334,20 @@ fn quad_remesh_once(
         on_feature[a as usize] = true;
         on_feature[b as usize] = true;
     }
-    let bvh = TriangleBvh::new(&tri_mesh);
+    // The surface that points are projected onto and thickness rays hit leaves out input
+    // triangles turned over against all their neighbours (collapsed to a point, so triangle
+    // ids stay): on Max Planck at 40k quads, quads projected onto one folded there, two onto
+    // the same spot, and the fold stayed through eight retries.
+    let flipped = flipped_triangles(&inp.pos, &inp.tris);
+    let bvh = if flipped.is_empty() {
+        TriangleBvh::new(&tri_mesh)
+    } else {
+        let mut tris = inp.tris.clone();
+        for &t in &flipped {
+            tris[t] = [tris[t][0]; 3];
+        }
+        TriangleBvh::new(&Mesh::from_triangles(inp.pos.clone(), &tris))
+    };
     let sheet = work::sheet_normals(&inp.pos, &inp.tris);
     let cap = thickness_caps(&inp, &bvh, THIN_FLOOR * base);
     let sizes: Vec<f64> = vertex_sizes(&inp, base, opts.adaptive)
@@ -1519,7 +1601,6 @@ fn quad_remesh_once(
     let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
     bad = land_strays(&mut poly, &surface, bad);
     times.relax += t6.elapsed().as_secs_f64();
-
     let out = Mesh {
         origin: mesh.origin,
         positions: poly.pos,
@@ -1709,6 +1790,31 @@ fn summarize(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_triangle_turned_over_all_its_neighbours_is_flipped() {
+        // A flat triangle whose three neighbours' far corners lie inside it: the neighbours
+        // cover it facing down, it faces up. With the far corners outside, nothing is flipped.
+        let tris = vec![[0, 1, 2], [1, 0, 3], [2, 1, 4], [0, 2, 5]];
+        let corners = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(4.0, 0.0, 0.0),
+            DVec3::new(0.0, 4.0, 0.0),
+        ];
+        let centre = (corners[0] + corners[1] + corners[2]) / 3.0;
+        let mids = [
+            0.5 * (corners[0] + corners[1]),
+            0.5 * (corners[1] + corners[2]),
+            0.5 * (corners[2] + corners[0]),
+        ];
+        let with = |outside: f64| {
+            let mut pos = corners.to_vec();
+            pos.extend(mids.iter().map(|&m| m + outside * (m - centre)));
+            pos
+        };
+        assert_eq!(flipped_triangles(&with(-0.5), &tris), vec![0]);
+        assert!(flipped_triangles(&with(0.5), &tris).is_empty());
+    }
 
     /// A roof of 20 segments along a ridge, straight or zigzagging by `zig` a step between
     /// straight eaves: slopes of about 56°, so every ridge edge is a crease.
