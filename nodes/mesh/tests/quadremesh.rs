@@ -699,28 +699,18 @@ fn max_planck_folded_over_input_gives_no_fold_over() {
     // The decimated bust folds over in 70 triangles. Judged by those slivers' own normals,
     // quads lying flat over them were folds, and untangling bent them over to match: 29 faces
     // more than 150° from a neighbour, 25 reported folded and 19 crossing others at 40k quads.
+    // It also has triangles turned over against all three neighbours: at Instant Meshes' count
+    // for it (40,318 quads), quads projected onto one doubled up on one spot, one fold and two
+    // crossing faces after eight retries, until they left the projection surface.
     let Some(m) = shared_mesh("statues/decimated-max.obj") else {
         return;
     };
-    let (out, rep) = quad_remesh(&m, &opts(40_000)).expect("remesh");
-    assert_eq!(rep.folded_faces, 0, "{rep:?}");
-    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
-    check_sound(&m, &out, 40_000, FACE_COUNT_TOLERANCE);
-}
-
-#[test]
-fn max_planck_flipped_input_triangle_leaves_no_fold() {
-    // The bust has input triangles turned over against all three neighbours. At Instant
-    // Meshes' count for it (40,318 quads), quads projected onto one of them doubled up on one
-    // spot: one fold and two crossing faces after eight retries, and the max distance 1.8×
-    // the usual.
-    let Some(m) = shared_mesh("statues/decimated-max.obj") else {
-        return;
-    };
-    let (out, rep) = quad_remesh(&m, &opts(40_318)).expect("remesh");
-    assert_eq!(rep.folded_faces, 0, "{rep:?}");
-    assert_eq!(rep.self_intersecting_faces, 0, "{rep:?}");
-    check_sound(&m, &out, 40_318, FACE_COUNT_TOLERANCE);
+    for target in [40_000, 40_318] {
+        let (out, rep) = quad_remesh(&m, &opts(target)).expect("remesh");
+        assert_eq!(rep.folded_faces, 0, "{target}: {rep:?}");
+        assert_eq!(rep.self_intersecting_faces, 0, "{target}: {rep:?}");
+        check_sound(&m, &out, target, FACE_COUNT_TOLERANCE);
+    }
 }
 
 #[test]
