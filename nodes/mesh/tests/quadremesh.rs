@@ -723,13 +723,8 @@ fn chinese_dragon_leaves_no_vertex_off_the_surface() {
     };
     let (out, rep) = quad_remesh(&m, &opts(39_542)).expect("remesh");
     assert_eq!(rep.folded_faces, 0, "{rep:?}");
-    let bvh = TriangleBvh::new(&m);
-    let off = out
-        .positions
-        .iter()
-        .map(|&p| bvh.closest(p).expect("closest").point.distance(p))
-        .fold(0.0, f64::max);
-    let (_, side) = missed_by(&m, &out);
+    let off = farthest(&out.positions, &m);
+    let side = mean_side(&out);
     assert!(
         off < 0.1 * side,
         "a vertex {off} off the surface (mean side {side})"
@@ -761,21 +756,28 @@ fn chinese_dragon_two_splits_meet_the_count() {
 
 /// Largest distance from an input vertex to the output surface, and the output's mean side.
 fn missed_by(input: &Mesh, out: &Mesh) -> (f64, f64) {
-    let bvh = TriangleBvh::new(out);
-    let worst = input
-        .positions
+    (farthest(&input.positions, out), mean_side(out))
+}
+
+/// Largest distance from one of `points` to the surface `to`.
+fn farthest(points: &[DVec3], to: &Mesh) -> f64 {
+    let bvh = TriangleBvh::new(to);
+    points
         .iter()
         .map(|&p| bvh.closest(p).expect("closest").point.distance(p))
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+}
+
+/// Mean side of the faces of `m`.
+fn mean_side(m: &Mesh) -> f64 {
     let (mut sum, mut n) = (0.0, 0);
-    for f in out.faces.iter() {
+    for f in m.faces.iter() {
         for k in 0..f.len() {
-            sum +=
-                out.positions[f[k] as usize].distance(out.positions[f[(k + 1) % f.len()] as usize]);
+            sum += m.positions[f[k] as usize].distance(m.positions[f[(k + 1) % f.len()] as usize]);
             n += 1;
         }
     }
-    (worst, sum / n as f64)
+    sum / n as f64
 }
 
 #[test]

@@ -792,34 +792,22 @@ fn face_folded(poly: &Poly, surface: &Surface<'_>, fi: usize) -> bool {
 
 /// Input triangles turned over against all three neighbours (more than 120° from each): a
 /// vertex pulled through the surface, so the triangle lies across its neighbours facing the
-/// other way. Max Planck has one; output points projected onto it land inside a fold.
-fn flipped_triangles(pos: &[DVec3], tris: &[[u32; 3]]) -> Vec<usize> {
-    let normal = |t: &[u32; 3]| {
-        let [a, b, c] = t.map(|v| pos[v as usize]);
-        (b - a).cross(c - a).normalize_or_zero()
-    };
-    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
-    for (i, t) in tris.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            by_edge.entry((a.min(b), a.max(b))).or_default().push(i);
+/// other way (Max Planck has 20, the dragon 55); output points projected onto one land inside
+/// a fold.
+fn flipped_triangles(mesh: &Mesh) -> Vec<usize> {
+    let normal = |f: u32| newell(&mesh.positions, mesh.faces.face(f as usize)).normalize_or_zero();
+    // Edges with exactly two faces turned more than 120° apart, counted per face.
+    let edges = crate::topology::edge_faces(&mesh.faces);
+    let mut opposed = vec![0u8; mesh.faces.len()];
+    for run in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        if let [(_, _, f), (_, _, g)] = run
+            && normal(*f).dot(normal(*g)) < -0.5
+        {
+            opposed[*f as usize] += 1;
+            opposed[*g as usize] += 1;
         }
     }
-    (0..tris.len())
-        .filter(|&i| {
-            let n = normal(&tris[i]);
-            n != DVec3::ZERO
-                && (0..3).all(|k| {
-                    let (a, b) = (tris[i][k], tris[i][(k + 1) % 3]);
-                    let fs = &by_edge[&(a.min(b), a.max(b))];
-                    fs.len() == 2
-                        && fs
-                            .iter()
-                            .filter(|&&j| j != i)
-                            .all(|&j| normal(&tris[j]).dot(n) < -0.5)
-                })
-        })
-        .collect()
+    (0..mesh.faces.len()).filter(|&f| opposed[f] == 3).collect()
 }
 
 /// Puts back onto the surface the smooth vertices left farther from it than half their shortest
@@ -837,16 +825,7 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>, bad: Vec<usize>) -> Vec<u
         .filter_map(|v| {
             let p = poly.pos[v];
             let q = bvh.closest(p)?.point;
-            let shortest = faces_of[v]
-                .iter()
-                .flat_map(|&f| {
-                    let f = poly.faces.face(f as usize);
-                    let i = f.iter().position(|&w| w as usize == v).unwrap_or(0);
-                    [f[(i + 1) % f.len()], f[(i + f.len() - 1) % f.len()]]
-                })
-                .map(|w| poly.pos[w as usize].distance(p))
-                .fold(f64::INFINITY, f64::min);
-            (p.distance(q) > 0.5 * shortest).then_some((v, q))
+            (p.distance(q) > 0.5 * shortest_edge(poly, &faces_of[v], v)).then_some((v, q))
         })
         .collect();
     let mut moved = Vec::new();
@@ -894,15 +873,9 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>, bad: Vec<usize>) -> Vec<u
         changed.dedup();
         let after = untangle(poly, surface, Some(changed));
         let p = poly.pos[v];
-        let landed = bvh.closest(p).is_some_and(|h| {
-            let shortest = faces_of[v]
-                .iter()
-                .flat_map(|&f| poly.faces.face(f as usize).to_vec())
-                .filter(|&w| w as usize != v)
-                .map(|w| poly.pos[w as usize].distance(p))
-                .fold(f64::INFINITY, f64::min);
-            h.point.distance(p) <= 0.5 * shortest
-        });
+        let landed = bvh
+            .closest(p)
+            .is_some_and(|h| h.point.distance(p) <= 0.5 * shortest_edge(poly, &faces_of[v], v));
         if landed && after.len() <= bad.len() {
             bad = after;
         } else {
@@ -910,6 +883,20 @@ fn land_strays(poly: &mut Poly, surface: &Surface<'_>, bad: Vec<usize>) -> Vec<u
         }
     }
     bad
+}
+
+/// Length of the shortest edge at vertex `v` (faces `around`).
+fn shortest_edge(poly: &Poly, around: &[u32], v: usize) -> f64 {
+    let p = poly.pos[v];
+    around
+        .iter()
+        .flat_map(|&f| {
+            let f = poly.faces.face(f as usize);
+            let i = f.iter().position(|&w| w as usize == v).unwrap_or(0);
+            [f[(i + 1) % f.len()], f[(i + f.len() - 1) % f.len()]]
+        })
+        .map(|w| poly.pos[w as usize].distance(p))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Smooths the neighbourhood of folded faces (full Laplacian, then projection) until no face
@@ -1338,7 +1325,7 @@ fn quad_remesh_once(
     // triangles turned over against all their neighbours (collapsed to a point, so triangle
     // ids stay): on Max Planck at 40k quads, quads projected onto one folded there, two onto
     // the same spot, and the fold stayed through eight retries.
-    let flipped = flipped_triangles(&inp.pos, &inp.tris);
+    let flipped = flipped_triangles(&tri_mesh);
     let bvh = if flipped.is_empty() {
         TriangleBvh::new(&tri_mesh)
     } else {
@@ -1812,8 +1799,9 @@ mod tests {
             pos.extend(mids.iter().map(|&m| m + outside * (m - centre)));
             pos
         };
-        assert_eq!(flipped_triangles(&with(-0.5), &tris), vec![0]);
-        assert!(flipped_triangles(&with(0.5), &tris).is_empty());
+        let flipped = |outside| flipped_triangles(&Mesh::from_triangles(with(outside), &tris));
+        assert_eq!(flipped(-0.5), vec![0]);
+        assert!(flipped(0.5).is_empty());
     }
 
     /// A roof of 20 segments along a ridge, straight or zigzagging by `zig` a step between
