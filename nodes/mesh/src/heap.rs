@@ -29,21 +29,27 @@ pub(crate) struct RadixHeap<T> {
 
 impl<T: RadixKey> RadixHeap<T> {
     pub(crate) fn from_vec(items: Vec<T>) -> Self {
+        Self::from_parts(vec![items])
+    }
+
+    /// The heap of the items of `parts`, taken in order (as [`RadixHeap::from_vec`] of their
+    /// concatenation, without building it).
+    pub(crate) fn from_parts(parts: Vec<Vec<T>>) -> Self {
         let mut h = Self {
             buckets: (0..65).map(|_| Vec::new()).collect(),
             last: 0,
-            len: items.len(),
+            len: parts.iter().map(Vec::len).sum(),
         };
-        h.distribute(&items);
+        h.distribute(&parts);
         h
     }
 
     /// Puts `items` in their buckets. A bucket that receives many is grown once to its exact
     /// size: a queue of ten million entries must not double its buffers (that took the
     /// 10 M-triangle decimation from 2.0 to 3.4 GB); small ones grow as usual.
-    fn distribute(&mut self, items: &[T]) {
+    fn distribute(&mut self, parts: &[Vec<T>]) {
         let mut counts = [0usize; 65];
-        for x in items {
+        for x in parts.iter().flatten() {
             counts[self.bucket(x.key())] += 1;
         }
         for (b, &c) in self.buckets.iter_mut().zip(counts.iter()) {
@@ -51,7 +57,7 @@ impl<T: RadixKey> RadixHeap<T> {
                 b.reserve_exact(c);
             }
         }
-        for &x in items {
+        for &x in parts.iter().flatten() {
             let b = self.bucket(x.key());
             self.buckets[b].push(x);
         }
@@ -87,7 +93,7 @@ impl<T: RadixKey> RadixHeap<T> {
             let i = (1..65).find(|&i| !self.buckets[i].is_empty())?;
             let mut items = std::mem::take(&mut self.buckets[i]);
             self.last = items.iter().map(RadixKey::key).min().unwrap_or(self.last);
-            self.distribute(&items);
+            self.distribute(std::slice::from_ref(&items));
             // A small buffer is reused; a large one is freed, so memory follows the live entries
             // rather than the largest bucket ever held.
             if items.capacity() <= 1 << 16 {

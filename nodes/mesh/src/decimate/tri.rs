@@ -13,7 +13,7 @@ use super::{
 };
 use crate::heap::{RadixHeap, RadixKey};
 use crate::topology::{tri_normal, tri_quality_of};
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 use montedoro_geom::{Faces, Mesh};
 use rayon::prelude::*;
 
@@ -67,26 +67,36 @@ impl Quadric {
             + q[9];
         v.max(0.0)
     }
-    /// Minimiser of the quadric when the 3×3 system is well conditioned.
+    /// Minimiser of the quadric when the 3×3 system is well conditioned: the symmetric
+    /// system solved by its adjugate, whose six cofactors also give the determinant (a general
+    /// 3×3 determinant and inverse computed them twice, in the function most of the collapse
+    /// loop's arithmetic is spent in).
     pub(crate) fn optimum(&self) -> Option<DVec3> {
         let q = &self.0;
-        let m = DMat3::from_cols(
-            DVec3::new(q[0], q[1], q[2]),
-            DVec3::new(q[1], q[4], q[5]),
-            DVec3::new(q[2], q[5], q[7]),
-        );
-        let det = m.determinant();
-        let tr = (q[0] + q[4] + q[7]) / 3.0;
+        let (a00, a01, a02, a11, a12, a22) = (q[0], q[1], q[2], q[4], q[5], q[7]);
+        let c00 = a11 * a22 - a12 * a12;
+        let c01 = a02 * a12 - a01 * a22;
+        let c02 = a01 * a12 - a02 * a11;
+        let c11 = a00 * a22 - a02 * a02;
+        let c12 = a01 * a02 - a00 * a12;
+        let c22 = a00 * a11 - a01 * a01;
+        let det = a00 * c00 + a01 * c01 + a02 * c02;
+        let tr = (a00 + a11 + a22) / 3.0;
         if !(det.is_finite() && tr > 0.0 && det.abs() > 1e-9 * tr * tr * tr) {
             return None;
         }
-        let p = m.inverse() * DVec3::new(-q[3], -q[6], -q[8]);
+        let (b0, b1, b2) = (-q[3], -q[6], -q[8]);
+        let p = DVec3::new(
+            c00 * b0 + c01 * b1 + c02 * b2,
+            c01 * b0 + c11 * b1 + c12 * b2,
+            c02 * b0 + c12 * b1 + c22 * b2,
+        ) / det;
         p.is_finite().then_some(p)
     }
 }
 
-/// Queue entry packed in 16 bytes: `hi` = cost (as `f32` bits, monotone for costs ≥ 0) and
-/// endpoint `a`, the queue's key; `lo` = endpoint `b` and the collapse count when it was pushed.
+/// Queue entry packed in 16 bytes: `hi` = cost (as `f32` bits, monotone for costs ≥ 0, the
+/// queue's key) and endpoint `a`; `lo` = endpoint `b` and the collapse count when it was pushed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Entry {
     hi: u64,
@@ -119,8 +129,11 @@ impl Entry {
 }
 
 impl RadixKey for Entry {
+    /// The cost alone: a batch takes every entry up to a cost bound and sorts them itself, so
+    /// the order among equal costs does not matter, and with the endpoint in the key's low bits
+    /// entries of one cost sat in separate buckets and were moved down again at every pop.
     fn key(&self) -> u64 {
-        self.hi
+        self.hi >> 32
     }
 }
 
@@ -239,9 +252,8 @@ impl State {
             return Some((q.eval(p), p + self.centre));
         }
         let mid = 0.5 * (pa + pb);
-        let len = (pb - pa).length();
         if let Some(p) = q.optimum()
-            && (p - mid).length() <= len
+            && (p - mid).length_squared() <= (pb - pa).length_squared()
         {
             return Some((q.eval(p), p + self.centre));
         }
@@ -405,14 +417,20 @@ impl State {
                     }
                 }
             }
-            // Faces across the outer edges of the fan.
+            // Faces across the outer edges of the fan. Whether a face is alive is asked last,
+            // of the one or two with the right corners: asked of every face at `x`, it was a
+            // second cache miss per face.
             for &(f, x, y, n) in fan.iter() {
                 for &g in self.faces_of(x) {
-                    if g == f || !self.face_alive[g as usize] {
+                    if g == f {
                         continue;
                     }
                     let t = self.tris[g as usize];
-                    if t.contains(&y) && !t.contains(&s) && !t.contains(&r) {
+                    if t.contains(&y)
+                        && !t.contains(&s)
+                        && !t.contains(&r)
+                        && self.face_alive[g as usize]
+                    {
                         let m = tri_normal(
                             self.pos[t[0] as usize],
                             self.pos[t[1] as usize],
@@ -544,23 +562,26 @@ impl State {
         self.refs = refs;
     }
 
-    fn all_entries(&self) -> Vec<Entry> {
-        let edges = sorted_edges(
+    /// An entry for every edge that may collapse, in edge order, computed in parallel chunks
+    /// of vertices (the chunks in order: the heap gets the entries in the order one pass
+    /// would give them).
+    fn all_entries(&self) -> Vec<Vec<Entry>> {
+        edge_runs(
             &self.vstart,
             &self.vcount,
             &self.refs,
             &self.tris,
             &self.face_alive,
-        );
-        let mut out = Vec::with_capacity(edges.len() / 2 + 1);
-        let mut last = (u32::MAX, u32::MAX);
-        for &(a, b, _) in &edges {
-            if (a, b) != last {
-                last = (a, b);
-                out.extend(self.entry(a, b));
-            }
-        }
-        out
+            |out, a, run| {
+                let mut last = u32::MAX;
+                for &(b, _) in run {
+                    if b != last {
+                        last = b;
+                        out.extend(self.entry(a, b));
+                    }
+                }
+            },
+        )
     }
 }
 
@@ -771,7 +792,6 @@ impl State {
         target: usize,
         tally: &mut Tally,
     ) -> (usize, usize) {
-        let nv = self.pos.len();
         let nf = self.face_alive.iter().filter(|&&a| a).count();
         let blocks = bounds.len() - 1;
         struct Block {
@@ -799,7 +819,7 @@ impl State {
             .map(|k| {
                 let (lo, hi) = (bounds[k], bounds[k + 1]);
                 let (state, faces) = self.block(lo, hi, &candidates[k]);
-                let heap = RadixHeap::from_vec(state.all_entries());
+                let heap = RadixHeap::from_parts(state.all_entries());
                 let alive = faces.len();
                 let fixed = state
                     .tris
@@ -842,10 +862,11 @@ impl State {
             .map(|e| f32::from_bits((e.hi >> 32) as u32))
             .filter(|&c| c > 0.0)
             .fold(f32::INFINITY, f32::min);
-        // The blocks hold their own copies of the per-vertex arrays and adjacency; the whole
-        // mesh's are rebuilt from them (a tenth of the peak memory on a 10 M-triangle mesh).
-        self.pos = Vec::new();
-        self.quad = Vec::new();
+        // The blocks hold their own copies of the per-vertex arrays and adjacency. The whole
+        // mesh's adjacency is rebuilt from them; its positions and quadrics are kept and
+        // overwritten: freed and allocated again, their 78 MB on a 1.5 M-triangle mesh came
+        // back as fresh pages, one page fault per 4 KB in the sequential write-back (a twentieth
+        // of the decimation).
         self.refs = Vec::new();
         let mut bound = 0.0f32;
         let mut alive = inside;
@@ -871,12 +892,11 @@ impl State {
         }
         // Write the blocks back. Their vertex ranges tile the mesh's in order, so positions and
         // quadrics are their concatenation.
-        self.pos.reserve_exact(nv);
-        self.quad.reserve_exact(nv);
         for b in parts {
             let lo = b.lo as usize;
-            self.pos.extend_from_slice(&b.state.pos);
-            self.quad.extend_from_slice(&b.state.quad);
+            let hi = lo + b.state.pos.len();
+            self.pos[lo..hi].copy_from_slice(&b.state.pos);
+            self.quad[lo..hi].copy_from_slice(&b.state.quad);
             for v in 0..b.state.pos.len() {
                 let g = lo + v;
                 let kept = b.state.flags[v] & (ALIVE | BOUNDARY);
@@ -927,25 +947,29 @@ fn vertex_faces(n: usize, tris: &[[u32; 3]], alive: &[bool]) -> (Vec<u32>, Vec<u
     (start, count, refs)
 }
 
-/// Vertices per parallel task of [`sorted_edges`].
+/// Vertices per parallel task of [`edge_runs`].
 const EDGE_CHUNK: usize = 4096;
 
-/// Undirected edges `(lo, hi, face)` of the alive faces, sorted, built from the vertex → face
-/// runs: each vertex lists the edges it is the smaller end of, sorted locally, and the vertices
-/// come in order, so no sort of the whole table is needed (on a 1.5 M-triangle mesh the global
-/// sort of 4.5 M half-edges was a tenth of the decimation). A face appears in a run once per
-/// corner at that vertex, those copies adjacent ([`vertex_faces`] lists runs in face order and a
-/// collapse never puts one face in both runs it merges), so adjacent repeats are skipped; a face
-/// with a repeated corner still gives each of its edges, as [`crate::topology::edge_faces`] does.
-fn sorted_edges(
+/// The undirected edges of the alive faces by their smaller end, in order, each vertex's run of
+/// `(other end, face)` sorted, handed to `emit` with a chunk's output buffer; returns the
+/// chunks' outputs in vertex order. Built from the vertex → face runs, so no sort of the whole
+/// table is needed (on a 1.5 M-triangle mesh the global sort of 4.5 M half-edges was a tenth of
+/// the decimation), and the chunks are never joined into one table (copying the 54 MB table of
+/// a 1.5 M-triangle mesh, and the memory it touched for the first time, cost more than the
+/// work on it). A face appears in a run once per corner at that vertex, those copies adjacent
+/// ([`vertex_faces`] lists runs in face order and a collapse never puts one face in both runs
+/// it merges), so adjacent repeats are skipped; a face with a repeated corner still gives each
+/// of its edges, as [`crate::topology::edge_faces`] does.
+fn edge_runs<R: Send>(
     vstart: &[u32],
     vcount: &[u32],
     refs: &[u32],
     tris: &[[u32; 3]],
     alive: &[bool],
-) -> Vec<(u32, u32, u32)> {
+    emit: impl Fn(&mut Vec<R>, u32, &[(u32, u32)]) + Sync,
+) -> Vec<Vec<R>> {
     let n = vstart.len();
-    let parts: Vec<Vec<(u32, u32, u32)>> = (0..n.div_ceil(EDGE_CHUNK))
+    (0..n.div_ceil(EDGE_CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut out = Vec::new();
@@ -967,48 +991,67 @@ fn sorted_edges(
                         }
                     }
                 }
-                local.sort_unstable();
-                out.extend(local.iter().map(|&(b, f)| (a as u32, b, f)));
+                if !local.is_empty() {
+                    local.sort_unstable();
+                    emit(&mut out, a as u32, &local);
+                }
             }
             out
         })
-        .collect();
-    parts.concat()
+        .collect()
 }
 
-/// Single fan test: the faces of `v` are connected through edges at `v`.
+/// Single fan test: the faces of `v` are connected through edges at `v` (faces sharing a corner
+/// other than `v`). Each face's other corners are read once into `corners`, and the search
+/// partitions `order` into reached and unreached faces, so the quadratic part of the test
+/// compares integers in two small arrays instead of reading each face's corners again.
 fn single_fan(
     v: u32,
     faces: &[u32],
     tris: &[[u32; 3]],
-    seen: &mut Vec<bool>,
-    stack: &mut Vec<usize>,
+    corners: &mut Vec<[u32; 2]>,
+    order: &mut Vec<usize>,
 ) -> bool {
     if faces.len() <= 1 {
         return true;
     }
-    seen.clear();
-    seen.resize(faces.len(), false);
-    stack.clear();
-    stack.push(0);
-    seen[0] = true;
-    let mut count = 1;
-    while let Some(i) = stack.pop() {
-        let ti = tris[faces[i] as usize];
-        for (j, &fj) in faces.iter().enumerate() {
-            if seen[j] {
-                continue;
-            }
-            let tj = tris[fj as usize];
-            let shares = ti.iter().any(|&x| x != v && tj.contains(&x));
-            if shares {
-                seen[j] = true;
-                count += 1;
-                stack.push(j);
+    corners.clear();
+    corners.extend(faces.iter().map(|&f| {
+        // The corners other than `v`; one repeated when the face has only one, none (never
+        // equal to a vertex) when it has none.
+        let mut c = [u32::MAX; 2];
+        let mut k = 0;
+        for &x in &tris[f as usize] {
+            if x != v && k < 2 {
+                c[k] = x;
+                k += 1;
             }
         }
+        if k == 1 {
+            c[1] = c[0];
+        }
+        c
+    }));
+    let shares = |a: [u32; 2], b: [u32; 2]| {
+        a[0] != u32::MAX && (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1])
+    };
+    let n = faces.len();
+    order.clear();
+    order.extend(0..n);
+    let (mut head, mut reached) = (0, 1);
+    while head < reached {
+        let ci = corners[order[head]];
+        head += 1;
+        let mut j = reached;
+        while j < n {
+            if shares(ci, corners[order[j]]) {
+                order.swap(j, reached);
+                reached += 1;
+            }
+            j += 1;
+        }
     }
-    count == faces.len()
+    reached == n
 }
 
 /// Factor between the cost bounds of successive block rounds: small, so the last round
@@ -1062,7 +1105,8 @@ fn decimate_in_blocks(
     blocks: usize,
 ) -> (Mesh, DecimateReport) {
     let nv = mesh.positions.len();
-    let tris: Vec<[u32; 3]> = mesh.faces.iter().map(|f| [f[0], f[1], f[2]]).collect();
+    // A triangle mesh: its flat index array read as triangles.
+    let tris: Vec<[u32; 3]> = mesh.faces.indices().as_chunks::<3>().0.to_vec();
     let nf = tris.len();
     let target = target_faces(opts.target, nf);
     let bbox = mesh.bbox();
@@ -1125,7 +1169,12 @@ fn decimate_in_blocks(
         })
         .collect();
     // Edges: boundary and feature constraints, non-manifold and inconsistent edges freeze.
-    let edges = sorted_edges(&vstart, &vcount, &refs, &tris, &vec![true; nf]);
+    // Found in parallel (only the few such edges are listed), applied in edge order.
+    enum EdgeEvent {
+        Boundary(u32, u32, u32),
+        Freeze(u32, u32),
+        Feature(u32, u32, u32, u32),
+    }
     let boundary_w = match opts.boundary {
         BoundaryMode::Weighted(w) => w.max(0.0),
         BoundaryMode::Locked => 0.0,
@@ -1135,6 +1184,30 @@ fn decimate_in_blocks(
         let t = tris[f as usize];
         (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b)
     };
+    let all_alive = vec![true; nf];
+    let events = edge_runs(&vstart, &vcount, &refs, &tris, &all_alive, |out, a, run| {
+        for edge in run.chunk_by(|x, y| x.0 == y.0) {
+            let b = edge[0].0;
+            match *edge {
+                [(_, f)] => out.push(EdgeEvent::Boundary(a, b, f)),
+                [(_, f), (_, g)] => {
+                    if f == g || forward(f, a, b) == forward(g, a, b) {
+                        out.push(EdgeEvent::Freeze(a, b));
+                    } else if let Some(c) = feature_cos {
+                        let (nf_, ng) = (
+                            area_normals[f as usize].normalize_or_zero(),
+                            area_normals[g as usize].normalize_or_zero(),
+                        );
+                        if nf_.dot(ng) < c {
+                            out.push(EdgeEvent::Feature(a, b, f, g));
+                        }
+                    }
+                }
+                _ => out.push(EdgeEvent::Freeze(a, b)),
+            }
+        }
+    });
+    drop(all_alive);
     let constraint = |quad: &mut Vec<Quadric>, a: u32, b: u32, f: u32, w: f64| {
         let (pa, pb) = (
             mesh.positions[a as usize] - centre,
@@ -1154,42 +1227,24 @@ fn decimate_in_blocks(
             quad[b as usize].add(&q);
         }
     };
-    let mut s = 0;
-    while s < edges.len() {
-        let mut e = s + 1;
-        while e < edges.len() && edges[e].0 == edges[s].0 && edges[e].1 == edges[s].1 {
-            e += 1;
-        }
-        let (a, b) = (edges[s].0, edges[s].1);
-        match e - s {
-            1 => {
+    for event in events.iter().flatten() {
+        match *event {
+            EdgeEvent::Boundary(a, b, f) => {
                 flags[a as usize] |= BOUNDARY;
                 flags[b as usize] |= BOUNDARY;
-                constraint(&mut quad, a, b, edges[s].2, boundary_w);
+                constraint(&mut quad, a, b, f, boundary_w);
             }
-            2 => {
-                let (f, g) = (edges[s].2, edges[s + 1].2);
-                if f == g || forward(f, a, b) == forward(g, a, b) {
-                    flags[a as usize] |= FROZEN;
-                    flags[b as usize] |= FROZEN;
-                } else if let Some(c) = feature_cos {
-                    let (nf_, ng) = (
-                        area_normals[f as usize].normalize_or_zero(),
-                        area_normals[g as usize].normalize_or_zero(),
-                    );
-                    if nf_.dot(ng) < c {
-                        constraint(&mut quad, a, b, f, opts.feature_weight);
-                        constraint(&mut quad, a, b, g, opts.feature_weight);
-                    }
-                }
-            }
-            _ => {
+            EdgeEvent::Freeze(a, b) => {
                 flags[a as usize] |= FROZEN;
                 flags[b as usize] |= FROZEN;
             }
+            EdgeEvent::Feature(a, b, f, g) => {
+                constraint(&mut quad, a, b, f, opts.feature_weight);
+                constraint(&mut quad, a, b, g, opts.feature_weight);
+            }
         }
-        s = e;
     }
+    drop(events);
     drop(area_normals);
     // Vertices whose faces form more than one fan freeze.
     let multi_fan: Vec<u32> = (0..nv as u32)
@@ -1243,7 +1298,6 @@ fn decimate_in_blocks(
         dirty: Vec::new(),
         compact_at,
     };
-    drop(edges);
 
     let mut report = DecimateReport {
         mode: DecimateMode::Triangles,
@@ -1285,7 +1339,7 @@ fn decimate_in_blocks(
     }
     let mut pass = 0;
     while alive_faces > target {
-        let mut heap = RadixHeap::from_vec(st.all_entries());
+        let mut heap = RadixHeap::from_parts(st.all_entries());
         let before = tally.collapses;
         st.run(
             &mut heap,
@@ -1441,6 +1495,21 @@ mod tests {
         };
         assert_eq!(serial.positions, four.positions);
         assert_eq!(serial.faces, four.faces);
+    }
+
+    /// Undirected edges `(lo, hi, face)` of the alive faces, sorted, in vertex chunks
+    /// ([`edge_runs`]), joined.
+    fn sorted_edges(
+        vstart: &[u32],
+        vcount: &[u32],
+        refs: &[u32],
+        tris: &[[u32; 3]],
+        alive: &[bool],
+    ) -> Vec<(u32, u32, u32)> {
+        edge_runs(vstart, vcount, refs, tris, alive, |out, a, run| {
+            out.extend(run.iter().map(|&(b, f)| (a, b, f)));
+        })
+        .concat()
     }
 
     /// The per-vertex edge table is the sorted half-edge table, repeated corners and
