@@ -15,7 +15,9 @@
 //!    resolved by removing those faces; the holes they leave are filled in step 7. A hole
 //!    pinched at a vertex (two removed faces that met at a corner) is filled as two holes.
 //! 5. **Orientation** is made consistent by a breadth-first walk over each component; closed
-//!    components are then turned outward (positive signed volume).
+//!    components are then turned outward (positive signed volume), open ones keep the
+//!    orientation most of their faces had. After hole filling (step 7) this runs again, so a
+//!    component closed by its patches is turned outward too.
 //! 6. **Small components** (below [`RepairOptions::min_component_faces`] faces or
 //!    [`RepairOptions::min_component_area`] of the total area) are dropped; the largest
 //!    component always stays, so a non-empty mesh never comes out empty.
@@ -248,6 +250,8 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
     fill_holes(&mut pos, &mut faces, opts, diag, quads, &mut rep);
     if rep.holes_filled > 0 {
         split_non_manifold(&mut pos, &mut faces, &mut rep);
+        // A component closed by its patches is turned outward now.
+        orient(&pos, &mut faces, &mut rep);
     }
 
     // Output: referenced vertices in order.
@@ -553,7 +557,10 @@ fn twisted_quads(pos: &[DVec3], faces: &[Vec<u32>]) -> Vec<usize> {
         .collect()
 }
 
-/// Breadth-first orientation per component, then outward for closed components.
+/// Breadth-first orientation per component, then outward for closed components; an open
+/// component keeps the orientation most of its faces had (the walk starts at its first face,
+/// which may be one of the few turned over). Runs again after hole filling, when a component
+/// the holes kept open has become closed.
 fn orient(pos: &[DVec3], faces: &mut [Vec<u32>], rep: &mut RepairReport) {
     let e = edge_table(faces);
     let nf = faces.len();
@@ -573,6 +580,7 @@ fn orient(pos: &[DVec3], faces: &mut [Vec<u32>], rep: &mut RepairReport) {
         }
     }
     let mut flip: Vec<Option<bool>> = vec![None; nf];
+    let mut conflicts = 0;
     let mut queue = std::collections::VecDeque::new();
     for start in 0..nf {
         if flip[start].is_some() {
@@ -591,13 +599,20 @@ fn orient(pos: &[DVec3], faces: &mut [Vec<u32>], rep: &mut RepairReport) {
                         flip[g as usize] = Some(want);
                         queue.push_back(g as usize);
                     }
-                    Some(x) if x != want => rep.orientation_conflicts += 1,
+                    Some(x) if x != want => conflicts += 1,
                     _ => {}
                 }
             }
         }
         let closed = comp.iter().all(|&f| !has_boundary[f]);
-        if closed {
+        if !closed {
+            let flipped = comp.iter().filter(|&&f| flip[f] == Some(true)).count();
+            if 2 * flipped > comp.len() {
+                for &f in &comp {
+                    flip[f] = flip[f].map(|x| !x);
+                }
+            }
+        } else {
             let c = comp
                 .iter()
                 .flat_map(|&f| faces[f].iter())
@@ -626,7 +641,8 @@ fn orient(pos: &[DVec3], faces: &mut [Vec<u32>], rep: &mut RepairReport) {
             }
         }
     }
-    rep.orientation_conflicts /= 2;
+    // Each conflict is seen from both of its faces.
+    rep.orientation_conflicts += conflicts / 2;
     for (f, fl) in faces.iter_mut().zip(flip) {
         if fl == Some(true) {
             f.reverse();

@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("Repair", 6)
+        NodeSpec::new("Repair", 7)
             .name("Repair mesh")
             .category("Mesh")
             .doc("Welds near-coincident vertices, removes degenerate and duplicate faces, splits non-manifold edges and vertices, orients consistently (outward when closed), removes self-intersecting faces, drops small components and fills holes up to a size with fair patches (quads in a quad mesh), keeping the outer boundary of open scans such as façades. Reports what it found and fixed.")

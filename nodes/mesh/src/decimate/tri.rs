@@ -562,6 +562,50 @@ impl State {
         self.refs = refs;
     }
 
+    /// Drops the dead faces and the vertices no alive face uses, keeping the order of both, and
+    /// returns the old id of every vertex and face kept. After the block passes at 10 %, a
+    /// tenth of the vertices are left, spread over arrays sized for all of them; packed, the
+    /// collapses that follow read dense arrays. Every decision depends on the order of vertex
+    /// and face ids only, never on their values, so the result is the one the unpacked state
+    /// would give.
+    fn pack(&mut self) -> (Vec<u32>, Vec<u32>) {
+        let mut new_of = vec![u32::MAX; self.pos.len()];
+        for (t, _) in self.tris.iter().zip(&self.face_alive).filter(|x| *x.1) {
+            for &v in t {
+                new_of[v as usize] = 0;
+            }
+        }
+        let mut old_vertex = Vec::new();
+        for (v, n) in new_of.iter_mut().enumerate() {
+            if *n == 0 {
+                *n = old_vertex.len() as u32;
+                old_vertex.push(v as u32);
+            }
+        }
+        let old_face: Vec<u32> = (0..self.tris.len() as u32)
+            .filter(|&f| self.face_alive[f as usize])
+            .collect();
+        self.tris = old_face
+            .iter()
+            .map(|&f| self.tris[f as usize].map(|v| new_of[v as usize]))
+            .collect();
+        self.face_alive = vec![true; old_face.len()];
+        fn pick<T: Copy>(x: &[T], old: &[u32]) -> Vec<T> {
+            old.iter().map(|&v| x[v as usize]).collect()
+        }
+        self.pos = pick(&self.pos, &old_vertex);
+        self.quad = pick(&self.quad, &old_vertex);
+        self.flags = pick(&self.flags, &old_vertex);
+        self.changed = pick(&self.changed, &old_vertex);
+        self.normals = self.normals.as_deref().map(|x| pick(x, &old_vertex));
+        self.colors = self.colors.as_deref().map(|x| pick(x, &old_vertex));
+        self.mark = vec![0; old_vertex.len()];
+        self.stamp = 2;
+        self.compact();
+        self.compact_at = 3 * self.refs.len() + 1024;
+        (old_vertex, old_face)
+    }
+
     /// An entry for every edge that may collapse, in edge order, computed in parallel chunks
     /// of vertices (the chunks in order: the heap gets the entries in the order one pass
     /// would give them).
@@ -1321,6 +1365,18 @@ fn decimate_in_blocks(
     // Blocks only for large reductions: at 70 % of a 1.5 M-triangle statue they saved 10 % of
     // the time and doubled the (sub-nanometre) mean distance; at 30 % and 10 % they save a third
     // and more at equal or smaller distances.
+    // The ids of the state's vertices and faces in the input, once packed ([`State::pack`]).
+    let mut packed: Option<(Vec<u32>, Vec<u32>)> = None;
+    let pack = |st: &mut State, packed: &mut Option<(Vec<u32>, Vec<u32>)>| {
+        let (v, f) = st.pack();
+        *packed = Some(match packed.take() {
+            None => (v, f),
+            Some((pv, pf)) => (
+                v.iter().map(|&x| pv[x as usize]).collect(),
+                f.iter().map(|&x| pf[x as usize]).collect(),
+            ),
+        });
+    };
     if blocks > 1 && 2 * target <= nf {
         // The first part of the reduction in parallel blocks; then most of what is left in
         // blocks shifted by half a slab, whose middles are the first pass's frozen seams; the
@@ -1331,10 +1387,21 @@ fn decimate_in_blocks(
         alive_faces = alive;
         block_bytes = bytes;
         if alive_faces.saturating_sub(target) as f64 > SECOND_PASS_MIN_SHARE * nf as f64 {
-            let shifted = slab_bounds(nv, blocks, true);
+            // The shifted slabs of the input's vertex order, over the vertices left.
+            pack(&mut st, &mut packed);
+            let shifted: Vec<u32> = match &packed {
+                Some((old, _)) => slab_bounds(nv, blocks, true)
+                    .iter()
+                    .map(|&b| old.partition_point(|&v| v < b) as u32)
+                    .collect(),
+                None => slab_bounds(nv, blocks, true),
+            };
             let (alive, bytes) = st.reduce_in_blocks(&shifted, target, &mut tally);
             alive_faces = alive;
             block_bytes = block_bytes.max(bytes);
+        }
+        if alive_faces > target {
+            pack(&mut st, &mut packed);
         }
     }
     let mut pass = 0;
@@ -1363,7 +1430,9 @@ fn decimate_in_blocks(
         st.bytes() + block_bytes.max(tally.peak_heap * std::mem::size_of::<Entry>());
 
     // Output: referenced vertices in canonical order, alive faces in order.
-    let mut new_of = vec![u32::MAX; nv];
+    let input_vertex = |v: usize| packed.as_ref().map_or(v, |p| p.0[v] as usize);
+    let input_face = |f: usize| packed.as_ref().map_or(f, |p| p.1[f] as usize);
+    let mut new_of = vec![u32::MAX; st.pos.len()];
     for (f, t) in st.tris.iter().enumerate() {
         if st.face_alive[f] {
             for &v in t {
@@ -1389,7 +1458,7 @@ fn decimate_in_blocks(
         if st.face_alive[f] {
             faces.push(&t.map(|v| new_of[v as usize]));
             if let (Some(g), Some(src)) = (groups.as_mut(), mesh.face_groups.as_ref()) {
-                g.push(src[f]);
+                g.push(src[input_face(f)]);
             }
         }
     }
@@ -1404,7 +1473,7 @@ fn decimate_in_blocks(
         } else {
             mesh.normals
                 .as_ref()
-                .map(|n| kept.iter().map(|&v| n[v]).collect())
+                .map(|n| kept.iter().map(|&v| n[input_vertex(v)]).collect())
         },
         colors: if opts.preserve_attributes {
             st.colors
@@ -1413,7 +1482,7 @@ fn decimate_in_blocks(
         } else {
             mesh.colors
                 .as_ref()
-                .map(|c| kept.iter().map(|&v| c[v]).collect())
+                .map(|c| kept.iter().map(|&v| c[input_vertex(v)]).collect())
         },
         face_groups: groups,
         group_names: mesh.group_names.clone(),
