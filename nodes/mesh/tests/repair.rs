@@ -42,6 +42,26 @@ fn assert_clean(out: &Mesh) {
     assert!(s.is_consistently_oriented);
 }
 
+/// One face turned over and one hole, for every face turned: the sphere comes back closed and
+/// outward. Orientation walks each component from its first face; with the hole the sphere is
+/// open then, and when the face turned over came first, the whole sphere followed it and was
+/// closed inward by the patch.
+#[test]
+fn a_sphere_with_a_hole_comes_back_outward_whichever_face_is_turned() {
+    let m = uv_sphere(DVec3::ZERO, 1.0, 12, 6);
+    let faces: Vec<Vec<u32>> = m.faces.iter().map(|f| f.to_vec()).collect();
+    for turned in 0..faces.len() {
+        let mut damaged = faces.clone();
+        damaged[turned].reverse();
+        damaged.remove((turned + faces.len() / 2) % faces.len());
+        let (out, rep) = repair(&rebuild(&m, &damaged), &RepairOptions::default()).unwrap();
+        assert_clean(&out);
+        let s = mesh_stats(&out).unwrap();
+        assert!(s.is_closed, "face {turned}: {rep:?}");
+        assert!(s.volume > 0.0, "face {turned} turned: volume {}", s.volume);
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 16, .. ProptestConfig::default() })]
     #[test]
