@@ -1126,12 +1126,14 @@ const SEQUENTIAL_SHARE: f64 = 0.15;
 
 /// Blocks for a mesh of `faces` faces: none below 400k faces (the blocks' seams and set-up
 /// would cost more than they save), then more for larger meshes. A function of the mesh only,
-/// never of the thread count, so the output is too.
+/// never of the thread count, so the output is too. From 400k, 16 rather than 8: smaller blocks
+/// leave a thread idle for less at the end of each round, and their arrays fit the caches
+/// better (the 1.5M statue at 10 %: 1.99 → 1.86 s, the 1.4M armadillo: 2.57 → 2.35 s, distances
+/// the same to three digits).
 fn auto_blocks(faces: usize) -> usize {
     match faces {
         0..400_000 => 1,
-        400_000..4_000_000 => 8,
-        4_000_000..16_000_000 => 16,
+        400_000..16_000_000 => 16,
         _ => 32,
     }
 }
