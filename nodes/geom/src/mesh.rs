@@ -36,13 +36,13 @@ impl Faces {
             offsets,
         }
     }
-    /// All-triangle face list.
+    /// All-triangle face list (one copy of the corners, offsets counted out: pushing face by
+    /// face took a tenth of canonicalising a 1.5M-triangle scan).
     pub fn from_triangles(tris: &[[u32; 3]]) -> Self {
-        let mut f = Self::with_capacity(tris.len(), 3);
-        for t in tris {
-            f.push(t);
+        Self {
+            indices: tris.as_flattened().to_vec(),
+            offsets: (0..=tris.len() as u32).map(|i| 3 * i).collect(),
         }
-        f
     }
     /// All-quad face list.
     pub fn from_quads(quads: &[[u32; 4]]) -> Self {

@@ -99,29 +99,20 @@ pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
         .as_ref()
         .map(|v| order.iter().map(|&o| v[o as usize]).collect());
     // Faces: remap, rotate to min first, sort (flat arrays; no per-face allocation).
-    let offsets = mesh.faces.offsets();
-    let mut flat: Vec<u32> = Vec::with_capacity(mesh.faces.indices().len());
-    for f in mesh.faces.iter() {
-        let k = (0..f.len())
-            .min_by_key(|&i| new_of[f[i] as usize])
-            .unwrap_or(0);
-        flat.extend(
-            f[k..]
-                .iter()
-                .chain(f[..k].iter())
-                .map(|&v| new_of[v as usize]),
-        );
-    }
-    let face = |i: u32| &flat[offsets[i as usize] as usize..offsets[i as usize + 1] as usize];
     let nfaces = mesh.faces.len() as u32;
-    let (forder, faces): (Vec<u32>, Faces) = if mesh.faces.uniform_arity() == Some(3) {
-        // Triangles (the scans): the rotated corners and the index packed in one integer,
-        // sorted by value, the faces read back from the keys.
-        let mut keys: Vec<u128> = (0..nfaces)
-            .into_par_iter()
-            .map(|i| {
-                let f = face(i);
-                (f[0] as u128) << 96 | (f[1] as u128) << 64 | (f[2] as u128) << 32 | i as u128
+    let (forder, faces): (Option<Vec<u32>>, Faces) = if mesh.faces.uniform_arity() == Some(3) {
+        // Triangles (the scans), in parallel: the remapped corners rotated to the smallest
+        // and the index packed in one integer, sorted by value, the faces read back from the
+        // keys.
+        let tris = mesh.faces.indices().as_chunks::<3>().0;
+        let mut keys: Vec<u128> = tris
+            .par_iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let f = t.map(|v| new_of[v as usize]);
+                let k = (0..3).min_by_key(|&k| f[k]).unwrap_or(0);
+                let (a, b, c) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
+                (a as u128) << 96 | (b as u128) << 64 | (c as u128) << 32 | i as u128
             })
             .collect();
         keys.par_sort_unstable();
@@ -129,23 +120,39 @@ pub(crate) fn canonicalize(mesh: &Mesh) -> Canonical {
             .par_iter()
             .map(|&k| [(k >> 96) as u32, (k >> 64) as u32, (k >> 32) as u32])
             .collect();
-        (
-            keys.iter().map(|&k| k as u32).collect(),
-            Faces::from_triangles(&tris),
-        )
+        let forder = mesh
+            .face_groups
+            .is_some()
+            .then(|| keys.iter().map(|&k| k as u32).collect());
+        (forder, Faces::from_triangles(&tris))
     } else {
+        let offsets = mesh.faces.offsets();
+        let mut flat: Vec<u32> = Vec::with_capacity(mesh.faces.indices().len());
+        for f in mesh.faces.iter() {
+            let k = (0..f.len())
+                .min_by_key(|&i| new_of[f[i] as usize])
+                .unwrap_or(0);
+            flat.extend(
+                f[k..]
+                    .iter()
+                    .chain(f[..k].iter())
+                    .map(|&v| new_of[v as usize]),
+            );
+        }
+        let face = |i: u32| &flat[offsets[i as usize] as usize..offsets[i as usize + 1] as usize];
         let mut forder: Vec<u32> = (0..nfaces).collect();
         forder.par_sort_by(|&a, &b| face(a).cmp(face(b)).then(a.cmp(&b)));
         let mut faces = Faces::with_capacity(forder.len(), 3);
         for &fi in &forder {
             faces.push(face(fi));
         }
-        (forder, faces)
+        (Some(forder), faces)
     };
     let face_groups = mesh
         .face_groups
         .as_ref()
-        .map(|g| forder.iter().map(|&fi| g[fi as usize]).collect());
+        .zip(forder)
+        .map(|(g, forder)| forder.iter().map(|&fi| g[fi as usize]).collect());
     Canonical {
         mesh: Mesh {
             origin: mesh.origin,
