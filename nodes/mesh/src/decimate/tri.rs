@@ -849,15 +849,30 @@ impl State {
             tally: Tally,
             done: bool,
         }
-        let mut candidates: Vec<Vec<u32>> = vec![Vec::new(); blocks];
-        for (f, t) in self.tris.iter().enumerate() {
-            if !self.face_alive[f] {
-                continue;
-            }
-            let v = t.iter().copied().min().unwrap_or(0);
-            let k = bounds[1..blocks].partition_point(|&b| b <= v);
-            candidates[k].push(f as u32);
-        }
+        // Each block's candidate faces in face order: listed per chunk of faces in parallel,
+        // then joined per block in chunk order.
+        const CHUNK: usize = 1 << 16;
+        let chunked: Vec<Vec<Vec<u32>>> = self
+            .tris
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, ts)| {
+                let mut lists = vec![Vec::new(); blocks];
+                for (i, t) in ts.iter().enumerate() {
+                    let f = c * CHUNK + i;
+                    if self.face_alive[f] {
+                        let v = t.iter().copied().min().unwrap_or(0);
+                        lists[bounds[1..blocks].partition_point(|&b| b <= v)].push(f as u32);
+                    }
+                }
+                lists
+            })
+            .collect();
+        let candidates: Vec<Vec<u32>> = (0..blocks)
+            .into_par_iter()
+            .map(|k| chunked.iter().flat_map(|l| l[k].iter().copied()).collect())
+            .collect();
+        drop(chunked);
         let mut parts: Vec<Block> = (0..blocks)
             .into_par_iter()
             .map(|k| {
