@@ -10,9 +10,10 @@
 //! - **smoothing**: each pass starts by moving every smooth interior vertex halfway to the mean of
 //!   its neighbours in the plane of its faces, where every face around it stays convex; the
 //!   pairing leaves corners on straight lines, and a rotation whose quad would have one is refused;
-//! - **look-ahead**: when a pass finds nothing, an edge rotation that leaves the energy as it is
-//!   is tried and kept only together with a lowering collapse or rotation it opens next to it.
-//!   A 3–5 pair travels by such rotations, and two pairs that meet cancel.
+//! - **look-ahead**: when a pass finds nothing, a chain of up to three edge rotations that leave
+//!   the energy as it is, each next to the one before, is tried and kept only together with a
+//!   lowering collapse or rotation it opens next to the last. A 3–5 pair travels by such
+//!   rotations, and two pairs that meet cancel.
 //!
 //! Every operation (a look-ahead pair as a whole) is taken only when it strictly lowers
 //! `Σ (valence − ideal)²` and leaves every
@@ -26,6 +27,12 @@ use std::collections::{HashMap, HashSet};
 
 use super::newell;
 use super::work::{CORNER, SMOOTH, key};
+
+/// Longest chain of energy-neutral rotations the look-ahead tries before a lowering operation.
+/// On the 1M-triangle statue at 100k quads, chains of 1 left 890 singular vertices, of 3 left
+/// 848 (0.16 s more), of 5 left 844; most of the rest are 3–5 pairs on the plinth's flat faces,
+/// spread too far apart to meet.
+const LOOK_AHEAD: usize = 3;
 
 /// Smallest accepted sine of a corner (negative: slightly reflex corners are allowed, the
 /// final relaxation straightens them).
@@ -335,37 +342,71 @@ impl<'a> Optimizer<'a> {
         }
     }
 
-    /// A rotation that leaves the energy as it is, kept only when it opens a strictly lowering
-    /// collapse or rotation next to it: a 3–5 pair travels by such rotations, and two pairs
-    /// that meet cancel, which no single lowering operation finds.
-    fn rotate_ahead(&mut self, a: u32, b: u32) -> bool {
+    /// A chain of up to `depth` rotations that leave the energy as it is, each next to the one
+    /// before, kept only when it opens a strictly lowering collapse or rotation next to the
+    /// last: a 3–5 pair travels by such rotations, and two pairs that meet cancel, which no
+    /// single lowering operation finds.
+    fn rotate_ahead(&mut self, a: u32, b: u32, depth: usize) -> bool {
         for option in [1, 2] {
             let Some(undo) = self.rotate_to(a, b, Some(option)) else {
                 continue;
             };
             let ring: Vec<u32> = undo.ends.to_vec();
-            // Each face once (a collapse that fails leaves everything as it was).
-            let mut faces: Vec<u32> = Vec::new();
-            for &v in &ring {
-                for &g in &self.around[v as usize] {
-                    if !faces.contains(&g) {
-                        faces.push(g);
+            if depth <= 1 {
+                // Each face once (a collapse that fails leaves everything as it was).
+                let mut faces: Vec<u32> = Vec::new();
+                for &v in &ring {
+                    for &g in &self.around[v as usize] {
+                        if !faces.contains(&g) {
+                            faces.push(g);
+                        }
                     }
                 }
-            }
-            if faces.into_iter().any(|g| self.collapse(g)) {
-                return true;
-            }
-            for &v in &ring {
-                for n in self.edge_neighbours(v) {
-                    if self.rotate(v, n) {
-                        return true;
+                if faces.into_iter().any(|g| self.collapse(g)) {
+                    return true;
+                }
+                for &v in &ring {
+                    for n in self.edge_neighbours(v) {
+                        if self.rotate(v, n) {
+                            return true;
+                        }
                     }
+                }
+            } else {
+                // The next step: an edge at the rotated edge's ends, not the one just made (or
+                // rotated back), whose faces hold a vertex off its ideal valence (a neutral
+                // rotation moves one).
+                let (made, gone) = (key(ring[2], ring[3]), key(a, b));
+                let mut next: Vec<(u32, u32)> = Vec::new();
+                for &v in &ring {
+                    for n in self.edge_neighbours(v) {
+                        let e = key(v, n);
+                        if e != made && e != gone && !next.contains(&e) && self.near_singular(e) {
+                            next.push(e);
+                        }
+                    }
+                }
+                if next
+                    .into_iter()
+                    .any(|(c, d)| self.rotate_ahead(c, d, depth - 1))
+                {
+                    return true;
                 }
             }
             self.undo(undo);
         }
         false
+    }
+
+    /// Whether a corner of the faces beside edge `e` is off its ideal valence.
+    fn near_singular(&self, (a, b): (u32, u32)) -> bool {
+        [(a, b), (b, a)].iter().any(|h| {
+            self.half.get(h).is_some_and(|&f| {
+                self.faces[f as usize]
+                    .iter()
+                    .any(|&v| self.valence[v as usize] != self.ideal(v))
+            })
+        })
     }
 
     /// One pass of tangential smoothing: every smooth interior vertex moves halfway to the mean
@@ -565,10 +606,14 @@ pub(crate) fn improve_valence(
                 pass_changes += 1;
             }
         }
+        // Where no single operation lowers the energy, look ahead: chains of one neutral
+        // rotation, then of two and three from edges near a singular vertex.
         if pass_changes == 0 {
-            for &(a, b) in &edges {
-                if opt.rotate_ahead(a, b) {
-                    pass_changes += 1;
+            for depth in 1..=LOOK_AHEAD {
+                for &(a, b) in &edges {
+                    if (depth == 1 || opt.near_singular((a, b))) && opt.rotate_ahead(a, b, depth) {
+                        pass_changes += 1;
+                    }
                 }
             }
         }
@@ -701,6 +746,106 @@ mod tests {
         let edges: Vec<(u32, u32)> = opt.half.keys().copied().filter(|e| e.0 < e.1).collect();
         (0..opt.faces.len() as u32).any(|f| opt.collapse(f))
             || edges.into_iter().any(|(a, b)| opt.rotate(a, b))
+    }
+
+    /// Whether a chain of one neutral rotation and a lowering operation exists.
+    fn one_step_ahead_exists(pos: &[DVec3], faces: &[Vec<u32>], class: &[u8]) -> bool {
+        let (mut pos, mut faces) = (pos.to_vec(), faces.to_vec());
+        let no_features = HashSet::new();
+        let mut opt = Optimizer::new(&mut pos, &mut faces, &no_features, class);
+        let edges: Vec<(u32, u32)> = opt.half.keys().copied().filter(|e| e.0 < e.1).collect();
+        edges.into_iter().any(|(a, b)| opt.rotate_ahead(a, b, 1))
+    }
+
+    /// The split rhombus's pairs pulled two neutral rotations apart, so that neither a single
+    /// lowering operation nor one neutral rotation before it is left: the deeper look-ahead
+    /// still brings the grid back to regular.
+    #[test]
+    fn a_pair_two_rotations_apart_is_cancelled_by_looking_further_ahead() {
+        let (mut pos0, faces0) = split_grid_of(8);
+        // Interior vertices jittered (a fixed hash of the index), so that rotations of the
+        // grid's straight corners can give convex quads.
+        for (v, p) in pos0.iter_mut().enumerate() {
+            let (i, j) = (p.x.round(), p.y.round());
+            if (1.0..8.0).contains(&i) && (1.0..8.0).contains(&j) {
+                let h = (v as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40;
+                let (dx, dy) = (
+                    (h & 0xff) as f64 / 255.0 - 0.5,
+                    ((h >> 8) & 0xff) as f64 / 255.0 - 0.5,
+                );
+                p.x += 0.3 * dx;
+                p.y += 0.3 * dy;
+            }
+        }
+        let class = vec![SMOOTH; pos0.len()];
+        let no_features = HashSet::new();
+        let edges_of = |faces: &[Vec<u32>]| {
+            let mut edges: Vec<(u32, u32)> = Vec::new();
+            for f in faces {
+                for i in 0..f.len() {
+                    let (a, b) = (f[i], f[(i + 1) % f.len()]);
+                    if a < b {
+                        edges.push((a, b));
+                    }
+                }
+            }
+            edges
+        };
+        let mut found = 0;
+        for (a, b) in edges_of(&faces0) {
+            for option in [1, 2] {
+                let (mut pos1, mut faces1) = (pos0.clone(), faces0.clone());
+                let ring = {
+                    let mut opt = Optimizer::new(&mut pos1, &mut faces1, &no_features, &class);
+                    match opt.rotate_to(a, b, Some(option)) {
+                        Some(undo) => {
+                            opt.smooth();
+                            undo.ends
+                        }
+                        None => continue,
+                    }
+                };
+                // The second rotation at the first one's ends.
+                for (c, d) in edges_of(&faces1) {
+                    if !ring.contains(&c) && !ring.contains(&d) {
+                        continue;
+                    }
+                    for option2 in [1, 2] {
+                        let (mut pos, mut faces) = (pos1.clone(), faces1.clone());
+                        let moved = {
+                            let mut opt =
+                                Optimizer::new(&mut pos, &mut faces, &no_features, &class);
+                            let moved = opt.rotate_to(c, d, Some(option2)).is_some();
+                            opt.smooth();
+                            moved
+                        };
+                        if !moved
+                            || strict_move_exists(&pos, &faces, &class)
+                            || one_step_ahead_exists(&pos, &faces, &class)
+                        {
+                            continue;
+                        }
+                        found += 1;
+                        assert!(singular(&mut pos, &mut faces, &class) >= 4);
+                        improve_valence(&mut pos, &mut faces, &no_features, &class, 4);
+                        assert_eq!(
+                            singular(&mut pos, &mut faces, &class),
+                            0,
+                            "edges {a}-{b}, {c}-{d}"
+                        );
+                        assert!(faces.iter().filter(|f| !f.is_empty()).all(|f| convex_like(
+                            &pos,
+                            f,
+                            DVec3::Z
+                        )));
+                    }
+                }
+            }
+        }
+        assert!(
+            found > 0,
+            "no two neutral rotations separate the pair that far"
+        );
     }
 
     /// The split rhombus's pairs pulled apart by an energy-neutral rotation: where no single
