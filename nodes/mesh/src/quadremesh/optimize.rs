@@ -572,6 +572,20 @@ impl<'a> Optimizer<'a> {
     }
 }
 
+/// Every edge once, as `(a, b)` with `a < b`, face by face (a deterministic order).
+fn edges_of(faces: &[Vec<u32>]) -> Vec<(u32, u32)> {
+    let mut edges = Vec::new();
+    for f in faces {
+        for i in 0..f.len() {
+            let (a, b) = (f[i], f[(i + 1) % f.len()]);
+            if a < b {
+                edges.push((a, b));
+            }
+        }
+    }
+    edges
+}
+
 /// Improves valences in place (a merged corner may take its partner's position); returns the
 /// number of changes. Faces emptied by a collapse or merge stay in `faces` as empty polygons.
 pub(crate) fn improve_valence(
@@ -592,15 +606,7 @@ pub(crate) fn improve_valence(
             }
         }
         // Edges in a deterministic order: face by face.
-        let mut edges: Vec<(u32, u32)> = Vec::new();
-        for f in opt.faces.iter() {
-            for i in 0..f.len() {
-                let (a, b) = (f[i], f[(i + 1) % f.len()]);
-                if a < b {
-                    edges.push((a, b));
-                }
-            }
-        }
+        let edges = edges_of(opt.faces);
         for &(a, b) in &edges {
             if opt.rotate(a, b) {
                 pass_changes += 1;
@@ -779,18 +785,6 @@ mod tests {
         }
         let class = vec![SMOOTH; pos0.len()];
         let no_features = HashSet::new();
-        let edges_of = |faces: &[Vec<u32>]| {
-            let mut edges: Vec<(u32, u32)> = Vec::new();
-            for f in faces {
-                for i in 0..f.len() {
-                    let (a, b) = (f[i], f[(i + 1) % f.len()]);
-                    if a < b {
-                        edges.push((a, b));
-                    }
-                }
-            }
-            edges
-        };
         let mut found = 0;
         for (a, b) in edges_of(&faces0) {
             for option in [1, 2] {
@@ -860,16 +854,7 @@ mod tests {
         let class = vec![SMOOTH; pos0.len()];
         let no_features = HashSet::new();
         let mut found = 0;
-        let mut edges: Vec<(u32, u32)> = Vec::new();
-        for f in &faces0 {
-            for i in 0..f.len() {
-                let (a, b) = (f[i], f[(i + 1) % f.len()]);
-                if a < b {
-                    edges.push((a, b));
-                }
-            }
-        }
-        for (a, b) in edges {
+        for (a, b) in edges_of(&faces0) {
             for option in [1, 2] {
                 let (mut pos, mut faces) = (pos0.clone(), faces0.clone());
                 let moved = {
