@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("Decimate", 15)
+        NodeSpec::new("Decimate", 16)
             .name("Decimate")
             .category("Mesh")
             .doc("Garland–Heckbert quadric edge collapse with the checks that keep a mesh sound: link condition, no normal flips or fold-overs, no new boundary, triangle quality; optional boundary locking and sharp-feature preservation. Deterministic and independent of vertex order.")

@@ -9,7 +9,7 @@ use std::sync::Arc;
 /// The node type.
 pub fn node() -> Arc<dyn NodeType> {
     FnNode::new(
-        NodeSpec::new("QuadRemesh", 14)
+        NodeSpec::new("QuadRemesh", 15)
             .name("Quad remesh")
             .category("Mesh")
             .doc("Remeshes into quads aligned to principal curvature and sharp creases, at a target face count, with adaptive density like Rhino's adaptive size (0 = uniform, 100 = small quads where curvature is high). Closed stays closed; open boundaries and creases are kept; deterministic.")

@@ -1,6 +1,7 @@
 //! 4-RoSy orientation field on the working mesh (Instant Meshes' intrinsic smoothing, Jakob et
 //! al. 2015, §4): one unit tangent per vertex standing for four directions 90° apart,
-//! initialised by breadth-first propagation, then smoothed by Gauss–Seidel sweeps. Vertices on
+//! initialised by breadth-first propagation, then smoothed by Gauss–Seidel sweeps, optionally
+//! coarse to fine on a hierarchy of matched neighbours. Vertices on
 //! creases and boundaries are held to the feature tangent; elsewhere the field is pulled towards
 //! the principal curvature direction where curvature is clearly anisotropic.
 
@@ -26,6 +27,11 @@ impl Adjacency {
                 pairs.push((b, a));
             }
         }
+        Self::from_pairs(n, pairs)
+    }
+
+    /// Adjacency from directed vertex pairs (both directions listed; repeats allowed).
+    pub fn from_pairs(n: usize, mut pairs: Vec<(u32, u32)>) -> Self {
         pairs.sort_unstable();
         pairs.dedup();
         let mut offsets = vec![0u32; n + 1];
@@ -175,7 +181,9 @@ pub(crate) struct OrientationField {
     pub normal: Vec<DVec3>,
 }
 
-/// Computes the field. `h` is the typical edge length, `iterations` the Gauss–Seidel sweeps.
+/// Computes the field. `h` is the typical edge length, `iterations` the Gauss–Seidel sweeps
+/// (on every level with `hierarchy`: initialised on the coarsest, each finer level starting
+/// from its parents' directions).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn orientation_field(
     pos: &[DVec3],
@@ -186,6 +194,7 @@ pub(crate) fn orientation_field(
     h: f64,
     iterations: usize,
     curvature_weight: f64,
+    hierarchy: bool,
 ) -> OrientationField {
     let n = pos.len();
     let normal = vertex_normals(pos, tris);
@@ -212,8 +221,203 @@ pub(crate) fn orientation_field(
     let curv: Vec<Option<(DVec3, f64)>> = (0..n)
         .map(|v| principal(v, pos, normal[v], adj, h).filter(|c| c.1 > 0.05))
         .collect();
-    // Breadth-first initialisation from a seed per component: a constrained vertex, else the
-    // most anisotropic vertex, else the first.
+    // Coarse levels by greedy matching of neighbours (Instant Meshes' hierarchy, §4): a field
+    // smoothed on one level alone moves its singular points only a few edges per thousand
+    // sweeps, so they stay where the breadth-first fronts met (on the statue's plinth, on its
+    // flat faces, which the field then turned across by up to 30°).
+    let mut coarse: Vec<Coarse> = Vec::new();
+    if hierarchy {
+        loop {
+            let next = match coarse.last() {
+                Some(c) if c.normal.len() > COARSEST => {
+                    coarsen(&c.normal, &c.adj, &c.fixed, &c.curv)
+                }
+                Some(_) => None,
+                None if n > COARSEST => coarsen(&normal, adj, &fixed, &curv),
+                None => None,
+            };
+            let Some(c) = next else { break };
+            coarse.push(c);
+        }
+    }
+    let mut dir = match coarse.last() {
+        Some(c) => {
+            let mut d = init_bfs(&c.normal, &c.adj, &c.fixed, &c.curv);
+            smooth(
+                &mut d,
+                &c.normal,
+                &c.adj,
+                &c.fixed,
+                &c.curv,
+                iterations,
+                curvature_weight,
+            );
+            d
+        }
+        None => init_bfs(&normal, adj, &fixed, &curv),
+    };
+    for level in (0..coarse.len()).rev() {
+        let parent = &coarse[level].parent;
+        let (nn, a, fx, cv) = if level == 0 {
+            (&normal[..], adj, &fixed[..], &curv[..])
+        } else {
+            let c = &coarse[level - 1];
+            (&c.normal[..], &c.adj, &c.fixed[..], &c.curv[..])
+        };
+        let mut fine: Vec<DVec3> = (0..nn.len())
+            .map(|v| {
+                fx[v].unwrap_or_else(|| {
+                    let d = dir[parent[v] as usize];
+                    let d = (d - nn[v] * nn[v].dot(d)).normalize_or_zero();
+                    if d == DVec3::ZERO {
+                        any_tangent(nn[v])
+                    } else {
+                        d
+                    }
+                })
+            })
+            .collect();
+        if level > 0 {
+            smooth(&mut fine, nn, a, fx, cv, iterations, curvature_weight);
+        }
+        dir = fine;
+    }
+    smooth(
+        &mut dir,
+        &normal,
+        adj,
+        &fixed,
+        &curv,
+        iterations,
+        curvature_weight,
+    );
+    OrientationField { dir, normal }
+}
+
+/// Levels stop coarsening at this many vertices.
+const COARSEST: usize = 32;
+
+/// One coarse level of the field hierarchy.
+struct Coarse {
+    normal: Vec<DVec3>,
+    adj: Adjacency,
+    fixed: Vec<Option<DVec3>>,
+    curv: Vec<Option<(DVec3, f64)>>,
+    /// For each vertex of the finer level, its vertex here.
+    parent: Vec<u32>,
+}
+
+/// The next coarser level: neighbours matched greedily, most alike normals first (never two
+/// facing apart, nor two feature vertices held to different lines), each pair one vertex.
+/// `None` when that would leave more than nine tenths of the vertices.
+fn coarsen(
+    normal: &[DVec3],
+    adj: &Adjacency,
+    fixed: &[Option<DVec3>],
+    curv: &[Option<(DVec3, f64)>],
+) -> Option<Coarse> {
+    let n = normal.len();
+    let mut edges: Vec<(f64, u32, u32)> = Vec::new();
+    for v in 0..n {
+        for &w in adj.of(v) {
+            let wu = w as usize;
+            if wu <= v {
+                continue;
+            }
+            let score = normal[v].dot(normal[wu]);
+            if score <= 0.0 {
+                continue;
+            }
+            if let (Some(a), Some(b)) = (fixed[v], fixed[wu]) {
+                let q = normal[wu].cross(b);
+                if a.dot(b).abs().max(a.dot(q).abs()) < 0.9 {
+                    continue;
+                }
+            }
+            edges.push((score, v as u32, w));
+        }
+    }
+    edges.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut mate = vec![u32::MAX; n];
+    for &(_, a, b) in &edges {
+        if mate[a as usize] == u32::MAX && mate[b as usize] == u32::MAX {
+            mate[a as usize] = b;
+            mate[b as usize] = a;
+        }
+    }
+    // Coarse vertices numbered by their first child, so the order stays spatially coherent.
+    let mut parent = vec![u32::MAX; n];
+    let mut m = 0u32;
+    for v in 0..n {
+        if parent[v] == u32::MAX {
+            parent[v] = m;
+            if mate[v] != u32::MAX {
+                parent[mate[v] as usize] = m;
+            }
+            m += 1;
+        }
+    }
+    let m = m as usize;
+    if m * 10 > n * 9 {
+        return None;
+    }
+    let mut cnormal = vec![DVec3::ZERO; m];
+    let mut cfixed: Vec<Option<DVec3>> = vec![None; m];
+    let mut ccurv: Vec<Option<(DVec3, f64)>> = vec![None; m];
+    for v in 0..n {
+        let p = parent[v] as usize;
+        cnormal[p] += normal[v];
+        if cfixed[p].is_none() {
+            cfixed[p] = fixed[v];
+        }
+        if let Some(c) = curv[v]
+            && ccurv[p].is_none_or(|k| c.1 > k.1)
+        {
+            ccurv[p] = Some(c);
+        }
+    }
+    for cn in &mut cnormal {
+        *cn = cn.normalize_or_zero();
+    }
+    // Held directions and curvature directions into the plane of the coarse normal.
+    for p in 0..m {
+        let nn = cnormal[p];
+        if let Some(t) = cfixed[p] {
+            let t = (t - nn * nn.dot(t)).normalize_or_zero();
+            cfixed[p] = (t != DVec3::ZERO).then_some(t);
+        }
+        if let Some((c, w)) = ccurv[p] {
+            let c = (c - nn * nn.dot(c)).normalize_or_zero();
+            ccurv[p] = (c != DVec3::ZERO).then_some((c, w));
+        }
+    }
+    let mut pairs = Vec::new();
+    for v in 0..n {
+        for &w in adj.of(v) {
+            let (a, b) = (parent[v], parent[w as usize]);
+            if a != b {
+                pairs.push((a, b));
+            }
+        }
+    }
+    Some(Coarse {
+        normal: cnormal,
+        adj: Adjacency::from_pairs(m, pairs),
+        fixed: cfixed,
+        curv: ccurv,
+        parent,
+    })
+}
+
+/// Breadth-first initialisation from a seed per component: a constrained vertex, else the most
+/// anisotropic vertex, else the first.
+fn init_bfs(
+    normal: &[DVec3],
+    adj: &Adjacency,
+    fixed: &[Option<DVec3>],
+    curv: &[Option<(DVec3, f64)>],
+) -> Vec<DVec3> {
+    let n = normal.len();
     let mut dir = vec![DVec3::ZERO; n];
     let mut seen = vec![false; n];
     let mut order: Vec<usize> = (0..n).collect();
@@ -267,7 +471,22 @@ pub(crate) fn orientation_field(
             }
         }
     }
-    // Gauss–Seidel smoothing, alternating sweep direction.
+    dir
+}
+
+/// Gauss–Seidel smoothing, alternating sweep direction; held vertices keep their direction,
+/// and anisotropic ones are pulled to their curvature direction by `curvature_weight`.
+#[allow(clippy::too_many_arguments)]
+fn smooth(
+    dir: &mut [DVec3],
+    normal: &[DVec3],
+    adj: &Adjacency,
+    fixed: &[Option<DVec3>],
+    curv: &[Option<(DVec3, f64)>],
+    iterations: usize,
+    curvature_weight: f64,
+) {
+    let n = dir.len();
     for it in 0..iterations {
         let forward = it % 2 == 0;
         for k in 0..n {
@@ -292,5 +511,104 @@ pub(crate) fn orientation_field(
             }
         }
     }
-    OrientationField { dir, normal }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flat `w` × `w` grid of unit squares split by one diagonal each.
+    fn grid(w: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let pos = (0..w * w)
+            .map(|k| DVec3::new((k % w) as f64, (k / w) as f64, 0.0))
+            .collect();
+        let mut tris = Vec::new();
+        for j in 0..w - 1 {
+            for i in 0..w - 1 {
+                let a = j * w + i;
+                tris.push([a, a + 1, a + w + 1]);
+                tris.push([a, a + w + 1, a + w]);
+            }
+        }
+        (pos, tris)
+    }
+
+    /// A coarse level pairs neighbours (never more than two children a vertex), at most nine
+    /// tenths of the count, keeps held directions and the adjacency of its children.
+    #[test]
+    fn coarsening_pairs_neighbours() {
+        let (pos, tris) = grid(20);
+        let n = pos.len();
+        let adj = Adjacency::new(n, &tris);
+        let normal = vec![DVec3::Z; n];
+        let mut fixed = vec![None; n];
+        fixed[0] = Some(DVec3::X);
+        let curv = vec![None; n];
+        let c = coarsen(&normal, &adj, &fixed, &curv).expect("a grid coarsens");
+        let m = c.normal.len();
+        assert!(
+            m * 10 <= n * 9 && m * 2 >= n,
+            "{m} coarse vertices from {n}"
+        );
+        let mut children = vec![Vec::new(); m];
+        for (v, &p) in c.parent.iter().enumerate() {
+            children[p as usize].push(v as u32);
+        }
+        for (p, ch) in children.iter().enumerate() {
+            assert!(
+                (1..=2).contains(&ch.len()),
+                "coarse vertex {p} has {} children",
+                ch.len()
+            );
+            if let [a, b] = ch[..] {
+                assert!(
+                    adj.of(a as usize).contains(&b),
+                    "children {a} and {b} are not neighbours"
+                );
+            }
+        }
+        assert_eq!(c.fixed[c.parent[0] as usize], Some(DVec3::X));
+        // Coarse neighbours are exactly the parents of the children's neighbours.
+        for v in 0..n {
+            for &w in adj.of(v) {
+                let (a, b) = (c.parent[v], c.parent[w as usize]);
+                assert!(a == b || c.adj.of(a as usize).contains(&b));
+            }
+        }
+    }
+
+    /// The hierarchy changes nothing where the field is held everywhere it matters: a flat grid
+    /// with no curvature comes out one direction, with or without it.
+    #[test]
+    fn a_flat_grid_gets_one_direction_with_or_without_the_hierarchy() {
+        let (pos, tris) = grid(40);
+        let n = pos.len();
+        let adj = Adjacency::new(n, &tris);
+        let class = vec![0u8; n];
+        for hierarchy in [false, true] {
+            let f = orientation_field(
+                &pos,
+                &tris,
+                &class,
+                &HashSet::new(),
+                &adj,
+                1.0,
+                10,
+                1.0,
+                hierarchy,
+            );
+            let d0 = f.dir[0];
+            for d in &f.dir {
+                // Some one of the four directions is within a degree of the first vertex's.
+                let best = [*d, DVec3::Z.cross(*d)]
+                    .iter()
+                    .map(|x| x.dot(d0).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    best > 1f64.to_radians().cos(),
+                    "hierarchy {hierarchy}: {d} against {d0}"
+                );
+            }
+        }
+    }
 }

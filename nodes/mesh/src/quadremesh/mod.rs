@@ -16,7 +16,10 @@
 //!    field-aligned squares. Features are kept as edge chains; corners are never moved.
 //! 3. **Orientation field**: a 4-RoSy field on the working mesh (breadth-first initialisation,
 //!    Gauss–Seidel smoothing), held to feature tangents and pulled to principal curvature
-//!    directions where curvature is anisotropic.
+//!    directions where curvature is anisotropic. The field that guides the remesh is smoothed
+//!    coarse to fine on a hierarchy of matched neighbours, as in Instant Meshes, so its
+//!    singular points settle where the surface turns (the corners of a plinth) rather than
+//!    where the breadth-first fronts met.
 //! 4. **Extraction**: triangles are paired into quads whose sides follow the field (greedy by
 //!    score, then augmenting paths); edge rotations between quads and collapses of quads along a
 //!    short diagonal then bring valences towards 4 (Tarini et al. 2010) and adjacent left-over
@@ -765,6 +768,33 @@ fn folded_among(poly: &Poly, surface: &Surface<'_>, faces: Vec<usize>) -> Vec<us
         .collect()
 }
 
+/// Cosine of the fold-over angle: two faces on one edge more than 150° apart (the conventional
+/// threshold, as in Decimate and the peer benchmarks).
+const FOLD_OVER_COS: f64 = -0.866_025_403_784_438_6;
+
+/// `bad` (increasing) and every face turned more than 150° from a face across one of its edges,
+/// in increasing order. The surface test of [`face_folded`] misses such a pair where a quad
+/// wraps round a part thinner than itself: each face then lies on a sheet facing like it.
+fn with_fold_overs(poly: &Poly, mut bad: Vec<usize>) -> Vec<usize> {
+    let edges = crate::topology::edge_faces(&poly.faces);
+    let normal = |f: u32| newell(&poly.pos, poly.faces.face(f as usize)).normalize_or_zero();
+    let before = bad.len();
+    for run in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        if let [(_, _, f), (_, _, g)] = run
+            && f != g
+            && normal(*f).dot(normal(*g)) < FOLD_OVER_COS
+        {
+            bad.push(*f as usize);
+            bad.push(*g as usize);
+        }
+    }
+    if bad.len() > before {
+        bad.sort_unstable();
+        bad.dedup();
+    }
+    bad
+}
+
 /// Area below which a face counts as squashed flat, as a share of the square of its radius
 /// (a square's area is 2 r²).
 const FLAT_FACE: f64 = 1e-6;
@@ -1136,7 +1166,7 @@ fn work_field(work: &WorkMesh, opts: &QuadRemeshOptions) -> (Vec<DVec3>, Vec<DVe
         .map(|(s, _)| *s)
         .collect();
     let h = alive.iter().sum::<f64>() / alive.len().max(1) as f64;
-    let f = compact_field(&c, h, opts.smoothing_iterations.min(10));
+    let f = compact_field(&c, h, opts.smoothing_iterations.min(10), true);
     let mut dir = vec![DVec3::ZERO; work.pos.len()];
     let mut normal = vec![DVec3::ZERO; work.pos.len()];
     for (v, &m) in map.iter().enumerate() {
@@ -1547,7 +1577,8 @@ fn quad_remesh_once(
             project_split(&mut poly, &surface);
             relax_polys(&mut poly, &surface, opts.relax_iterations);
             // Folds that smoothing cannot undo are collapsed away, and the rest smoothed again.
-            let mut bad = untangle(&mut poly, &surface, None);
+            let untangled = untangle(&mut poly, &surface, None);
+            let mut bad = with_fold_overs(&poly, untangled);
             for _ in 0..8 {
                 if bad.is_empty() {
                     break;
@@ -1555,7 +1586,8 @@ fn quad_remesh_once(
                 let Some(changed) = collapse_folds(&mut poly, &surface, &bad) else {
                     break;
                 };
-                bad = untangle(&mut poly, &surface, Some(changed));
+                let untangled = untangle(&mut poly, &surface, Some(changed));
+                bad = with_fold_overs(&poly, untangled);
             }
             times.relax += t4.elapsed().as_secs_f64();
             (poly, bad)
@@ -1586,7 +1618,8 @@ fn quad_remesh_once(
     // kept only: the snap is the costliest step of an extraction, and it folds nothing).
     let t6 = Instant::now();
     let snapped = snap::snap_missed(&mut poly, &inp.pos, &inp.tris, &on_feature, &surface);
-    bad = land_strays(&mut poly, &surface, bad);
+    let landed = land_strays(&mut poly, &surface, bad);
+    bad = with_fold_overs(&poly, landed);
     times.relax += t6.elapsed().as_secs_f64();
     let out = Mesh {
         origin: mesh.origin,
@@ -1612,14 +1645,27 @@ fn compact_with_field(
 ) -> (work::Compact, field::OrientationField) {
     let c = work.compact();
     let h = c.size.iter().sum::<f64>() / c.size.len().max(1) as f64;
-    let fld = compact_field(&c, h, smoothing_iterations);
+    let fld = compact_field(&c, h, smoothing_iterations, false);
     (c, fld)
 }
 
-/// The orientation field of a compacted working mesh at mean edge length `h`.
-fn compact_field(c: &work::Compact, h: f64, iterations: usize) -> field::OrientationField {
+/// The orientation field of a compacted working mesh at mean edge length `h`, smoothed coarse
+/// to fine when `hierarchy` (see [`field::orientation_field`]). The remesh's field uses the
+/// hierarchy and the pairing's does not. On the 1M-triangle statue at 100k quads, the
+/// hierarchy on the remesh's field took the singular vertices from 824 to 794 and the max
+/// distance from 7.20e-4 to 5.36e-4 of the diagonal (Instant Meshes: 6.60e-4). On the
+/// pairing's field as well, the statue came out with 759, but the armadillo without creases
+/// ended farther than Instant Meshes (2.33e-3 against 2.19e-3) and two scans kept a fold.
+fn compact_field(
+    c: &work::Compact,
+    h: f64,
+    iterations: usize,
+    hierarchy: bool,
+) -> field::OrientationField {
     let adj = Adjacency::new(c.pos.len(), &c.tris);
-    orientation_field(&c.pos, &c.tris, &c.class, &c.feat, &adj, h, iterations, 1.0)
+    orientation_field(
+        &c.pos, &c.tris, &c.class, &c.feat, &adj, h, iterations, 1.0, hierarchy,
+    )
 }
 
 /// Output faces a layout will give after `levels` splits (pure quad: a quad makes 4, a
@@ -1777,6 +1823,44 @@ fn summarize(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two quads on one edge: the second hinged about it by `angle` degrees from flat.
+    fn hinge(angle: f64) -> Poly {
+        let a = angle.to_radians();
+        let pos = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(1.0 + a.cos(), 0.0, a.sin()),
+            DVec3::new(1.0 + a.cos(), 1.0, a.sin()),
+        ];
+        let mut faces = Faces::with_capacity(2, 4);
+        faces.push(&[0, 1, 2, 3]);
+        faces.push(&[1, 4, 5, 2]);
+        Poly {
+            pos,
+            class: vec![SMOOTH; 6],
+            feat: HashSet::new(),
+            faces,
+        }
+    }
+
+    /// Faces on one edge more than 150° apart are folds, whichever way each faces; a sharp
+    /// crease of 140° is not. The list stays in increasing order with what it had.
+    #[test]
+    fn a_quad_folded_back_over_its_neighbour_is_a_fold() {
+        assert_eq!(
+            with_fold_overs(&hinge(0.0), Vec::new()),
+            Vec::<usize>::new()
+        );
+        assert_eq!(
+            with_fold_overs(&hinge(140.0), Vec::new()),
+            Vec::<usize>::new()
+        );
+        assert_eq!(with_fold_overs(&hinge(160.0), Vec::new()), vec![0, 1]);
+        assert_eq!(with_fold_overs(&hinge(-170.0), vec![1]), vec![0, 1]);
+    }
 
     #[test]
     fn a_triangle_turned_over_all_its_neighbours_is_flipped() {

@@ -8,7 +8,7 @@
 //! corner convex and uncovers no input point its faces covered.
 
 use super::work::{FEATURE, SMOOTH, Surface};
-use super::{Poly, face_folded, newell};
+use super::{FOLD_OVER_COS, Poly, face_folded, newell};
 use glam::DVec3;
 use montedoro_geom::Mesh;
 use montedoro_geom::spatial::{TriangleBvh, closest_point_on_triangle};
@@ -125,7 +125,9 @@ pub(super) fn snap_missed(
                 }) else {
                     continue;
                 };
-                if try_move(poly, around, v, q, surface, &bvh, threshold, miss) {
+                if try_move(
+                    poly, &faces_of, around, v, q, surface, &bvh, threshold, miss,
+                ) {
                     snapped[v as usize] = full;
                     moved.push(v);
                     // Its neighbours wait for the next round's distances.
@@ -190,9 +192,10 @@ fn pull_strays(
     let mut moved = Vec::new();
     for (v, q, miss) in strays {
         let around = &faces_of[v as usize];
-        if try_move(poly, around, v, q, surface, bvh, threshold, miss)
-            || halfway(poly, around, v, q, surface)
-                .is_some_and(|h| try_move(poly, around, v, h, surface, bvh, threshold, miss))
+        if try_move(poly, faces_of, around, v, q, surface, bvh, threshold, miss)
+            || halfway(poly, around, v, q, surface).is_some_and(|h| {
+                try_move(poly, faces_of, around, v, h, surface, bvh, threshold, miss)
+            })
         {
             moved.push(v);
         }
@@ -244,8 +247,26 @@ fn distance_to_faces(poly: &Poly, around: &[u32], x: DVec3) -> f64 {
     best
 }
 
+/// Whether a face `around` a vertex is turned more than 150° from a face across one of its
+/// edges (`faces_of`: the faces of each vertex): each may still face its own sheet where a quad
+/// wraps round a part thinner than it (the 1M-triangle statue's staff at 40k quads).
+fn folds_over(poly: &Poly, around: &[u32], faces_of: &[Vec<u32>]) -> bool {
+    let normal = |g: u32| newell(&poly.pos, poly.faces.face(g as usize)).normalize_or_zero();
+    around.iter().any(|&f| {
+        let a = poly.faces.face(f as usize);
+        let n = normal(f);
+        a.iter()
+            .flat_map(|&w| faces_of[w as usize].iter().copied())
+            .filter(|&g| g != f)
+            .any(|g| {
+                let b = poly.faces.face(g as usize);
+                a.iter().filter(|v| b.contains(v)).count() >= 2 && n.dot(normal(g)) < FOLD_OVER_COS
+            })
+    })
+}
+
 /// Moves vertex `v` to `p` unless a face around it (`around`) would turn against its old normal
-/// or fold (see [`face_folded`]), or the move would uncover an input point by more than half the
+/// or fold (see [`face_folded`] and [`folds_over`]; `faces_of`: the faces of each vertex), or the move would uncover an input point by more than half the
 /// distance `miss` it mends: a point that the faces around `v` held within `threshold` of their
 /// size and that no other face of `out` (the output as it was before this round's moves) holds.
 /// (A long tip cannot be reached without uncovering a little of its foot; the worst distance
@@ -253,6 +274,7 @@ fn distance_to_faces(poly: &Poly, around: &[u32], x: DVec3) -> f64 {
 #[allow(clippy::too_many_arguments)]
 fn try_move(
     poly: &mut Poly,
+    faces_of: &[Vec<u32>],
     around: &[u32],
     v: u32,
     p: DVec3,
@@ -307,7 +329,7 @@ fn try_move(
         m.dot(*o) > 0.1 * m.length() * o.length()
             && faces_input(poly, g as usize, m, surface)
             && !face_folded(poly, surface, g as usize)
-    });
+    }) && !folds_over(poly, around, faces_of);
     let limit = thr.max(0.5 * miss);
     let keeps_cover = sound
         && covered.iter().all(|&x| {
