@@ -225,77 +225,66 @@ pub(crate) fn orientation_field(
     // smoothed on one level alone moves its singular points only a few edges per thousand
     // sweeps, so they stay where the breadth-first fronts met (on the statue's plinth, on its
     // flat faces, which the field then turned across by up to 30°).
+    let finest = Level {
+        normal: &normal,
+        adj,
+        fixed: &fixed,
+        curv: &curv,
+    };
     let mut coarse: Vec<Coarse> = Vec::new();
     if hierarchy {
         loop {
-            let next = match coarse.last() {
-                Some(c) if c.normal.len() > COARSEST => {
-                    coarsen(&c.normal, &c.adj, &c.fixed, &c.curv)
-                }
-                Some(_) => None,
-                None if n > COARSEST => coarsen(&normal, adj, &fixed, &curv),
-                None => None,
-            };
-            let Some(c) = next else { break };
+            let last = coarse.last().map_or(finest, Coarse::level);
+            if last.normal.len() <= COARSEST {
+                break;
+            }
+            let Some(c) = coarsen(last) else { break };
             coarse.push(c);
         }
     }
-    let mut dir = match coarse.last() {
-        Some(c) => {
-            let mut d = init_bfs(&c.normal, &c.adj, &c.fixed, &c.curv);
-            smooth(
-                &mut d,
-                &c.normal,
-                &c.adj,
-                &c.fixed,
-                &c.curv,
-                iterations,
-                curvature_weight,
-            );
-            d
-        }
-        None => init_bfs(&normal, adj, &fixed, &curv),
-    };
-    for level in (0..coarse.len()).rev() {
-        let parent = &coarse[level].parent;
-        let (nn, a, fx, cv) = if level == 0 {
-            (&normal[..], adj, &fixed[..], &curv[..])
+    let top = coarse.last().map_or(finest, Coarse::level);
+    let mut dir = init_bfs(top);
+    if !coarse.is_empty() {
+        smooth(&mut dir, top, iterations, curvature_weight);
+    }
+    for k in (0..coarse.len()).rev() {
+        let parent = &coarse[k].parent;
+        let l = if k == 0 {
+            finest
         } else {
-            let c = &coarse[level - 1];
-            (&c.normal[..], &c.adj, &c.fixed[..], &c.curv[..])
+            coarse[k - 1].level()
         };
-        let mut fine: Vec<DVec3> = (0..nn.len())
+        let mut fine: Vec<DVec3> = (0..l.normal.len())
             .map(|v| {
-                fx[v].unwrap_or_else(|| {
+                l.fixed[v].unwrap_or_else(|| {
+                    let nv = l.normal[v];
                     let d = dir[parent[v] as usize];
-                    let d = (d - nn[v] * nn[v].dot(d)).normalize_or_zero();
-                    if d == DVec3::ZERO {
-                        any_tangent(nn[v])
-                    } else {
-                        d
-                    }
+                    let d = (d - nv * nv.dot(d)).normalize_or_zero();
+                    if d == DVec3::ZERO { any_tangent(nv) } else { d }
                 })
             })
             .collect();
-        if level > 0 {
-            smooth(&mut fine, nn, a, fx, cv, iterations, curvature_weight);
+        if k > 0 {
+            smooth(&mut fine, l, iterations, curvature_weight);
         }
         dir = fine;
     }
-    smooth(
-        &mut dir,
-        &normal,
-        adj,
-        &fixed,
-        &curv,
-        iterations,
-        curvature_weight,
-    );
+    smooth(&mut dir, finest, iterations, curvature_weight);
     OrientationField { dir, normal }
 }
 
 /// Levels stop coarsening at this many vertices.
 const COARSEST: usize = 32;
+
+/// One level of the field's graph, as the smoothing reads it: normals, adjacency, held
+/// directions and curvature directions per vertex.
+#[derive(Clone, Copy)]
+struct Level<'a> {
+    normal: &'a [DVec3],
+    adj: &'a Adjacency,
+    fixed: &'a [Option<DVec3>],
+    curv: &'a [Option<(DVec3, f64)>],
+}
 
 /// One coarse level of the field hierarchy.
 struct Coarse {
@@ -307,15 +296,27 @@ struct Coarse {
     parent: Vec<u32>,
 }
 
+impl Coarse {
+    fn level(&self) -> Level<'_> {
+        Level {
+            normal: &self.normal,
+            adj: &self.adj,
+            fixed: &self.fixed,
+            curv: &self.curv,
+        }
+    }
+}
+
 /// The next coarser level: neighbours matched greedily, most alike normals first (never two
 /// facing apart, nor two feature vertices held to different lines), each pair one vertex.
 /// `None` when that would leave more than nine tenths of the vertices.
-fn coarsen(
-    normal: &[DVec3],
-    adj: &Adjacency,
-    fixed: &[Option<DVec3>],
-    curv: &[Option<(DVec3, f64)>],
-) -> Option<Coarse> {
+fn coarsen(level: Level<'_>) -> Option<Coarse> {
+    let Level {
+        normal,
+        adj,
+        fixed,
+        curv,
+    } = level;
     let n = normal.len();
     let mut edges: Vec<(f64, u32, u32)> = Vec::new();
     for v in 0..n {
@@ -411,12 +412,13 @@ fn coarsen(
 
 /// Breadth-first initialisation from a seed per component: a constrained vertex, else the most
 /// anisotropic vertex, else the first.
-fn init_bfs(
-    normal: &[DVec3],
-    adj: &Adjacency,
-    fixed: &[Option<DVec3>],
-    curv: &[Option<(DVec3, f64)>],
-) -> Vec<DVec3> {
+fn init_bfs(level: Level<'_>) -> Vec<DVec3> {
+    let Level {
+        normal,
+        adj,
+        fixed,
+        curv,
+    } = level;
     let n = normal.len();
     let mut dir = vec![DVec3::ZERO; n];
     let mut seen = vec![false; n];
@@ -476,16 +478,13 @@ fn init_bfs(
 
 /// Gauss–Seidel smoothing, alternating sweep direction; held vertices keep their direction,
 /// and anisotropic ones are pulled to their curvature direction by `curvature_weight`.
-#[allow(clippy::too_many_arguments)]
-fn smooth(
-    dir: &mut [DVec3],
-    normal: &[DVec3],
-    adj: &Adjacency,
-    fixed: &[Option<DVec3>],
-    curv: &[Option<(DVec3, f64)>],
-    iterations: usize,
-    curvature_weight: f64,
-) {
+fn smooth(dir: &mut [DVec3], level: Level<'_>, iterations: usize, curvature_weight: f64) {
+    let Level {
+        normal,
+        adj,
+        fixed,
+        curv,
+    } = level;
     let n = dir.len();
     for it in 0..iterations {
         let forward = it % 2 == 0;
@@ -544,7 +543,13 @@ mod tests {
         let mut fixed = vec![None; n];
         fixed[0] = Some(DVec3::X);
         let curv = vec![None; n];
-        let c = coarsen(&normal, &adj, &fixed, &curv).expect("a grid coarsens");
+        let level = Level {
+            normal: &normal,
+            adj: &adj,
+            fixed: &fixed,
+            curv: &curv,
+        };
+        let c = coarsen(level).expect("a grid coarsens");
         let m = c.normal.len();
         assert!(
             m * 10 <= n * 9 && m * 2 >= n,
